@@ -1,0 +1,228 @@
+//! Environment configuration: the knobs of the paper's Table 4 that are not
+//! about rendering, plus the options of our rebuild.
+
+use crate::math::Real;
+
+/// Most UAVs one environment accepts. The spawn volume (4 x 4 x 3 m) holds
+/// this many non-overlapping UAVs with room to spare.
+pub const MAX_AGENTS: usize = 64;
+/// Largest accepted map side, in cells.
+pub const MAX_MAP_SIZE: usize = 128;
+/// Longest accepted episode, in steps.
+pub const MAX_EPISODE_LEN: u32 = 10_000_000;
+
+/// How observation vectors are scaled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum ObsScaling {
+    /// World units as the original sends them: metres and metres per second.
+    #[default]
+    Raw,
+    /// Positions divided by half the map side, velocities by the top speed
+    /// (7 m/s), distances by the map diagonal. Ray fractions and one-hots
+    /// are unchanged.
+    Scaled,
+}
+
+/// Everything that defines an environment, apart from the seed.
+///
+/// Build one with [`EnvConfig::default`] (the paper's training setup) and
+/// adjust fields; [`EnvConfig::validate`] says whether it can run.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct EnvConfig {
+    /// Number of UAVs (paper: NumAgent = 5).
+    pub num_agents: usize,
+    /// Side of the square city grid, in 1 m cells (paper: 13).
+    pub map_size: usize,
+    /// Buildings placed on random free cells each episode (paper: 3).
+    pub num_buildings: usize,
+    /// Small cargo that may be spawned in one episode (paper: 100).
+    pub max_small: u32,
+    /// Big cargo that may be spawned in one episode (paper: 100).
+    pub max_big: u32,
+    /// Steps per episode (paper: 1000 for training, 3000 for evaluation).
+    pub episode_len: u32,
+    /// RADAR slots for other UAVs, nearest first; `None` means
+    /// `num_agents - 1`, the original layout.
+    pub radar_slots: Option<usize>,
+    /// Raw world units or the scaled view.
+    pub obs_scaling: ObsScaling,
+    /// **Deviation**, off by default: clamp UAVs horizontally to the map
+    /// square grown by this margin (metres). The original has no walls.
+    pub arena_margin: Option<Real>,
+    /// The original's motor cut-off: after a collision faster than 10 m/s
+    /// the UAV ignores its inputs and sinks until it chooses "up".
+    pub motor_cutoff: bool,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            num_agents: 5,
+            map_size: 13,
+            num_buildings: 3,
+            max_small: 100,
+            max_big: 100,
+            episode_len: 1000,
+            radar_slots: None,
+            obs_scaling: ObsScaling::Raw,
+            arena_margin: None,
+            motor_cutoff: false,
+        }
+    }
+}
+
+/// Why an [`EnvConfig`] cannot run. Each variant names the field at fault.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConfigError {
+    /// `num_agents` is 0 or above [`MAX_AGENTS`].
+    Agents {
+        /// The rejected value.
+        got: usize,
+    },
+    /// `map_size` is below 2 or above [`MAX_MAP_SIZE`].
+    MapSize {
+        /// The rejected value.
+        got: usize,
+    },
+    /// The grid has fewer cells than two hubs, the buildings and one
+    /// destination need.
+    TooCrowded {
+        /// Cells on the map (`map_size^2`).
+        cells: usize,
+        /// Cells needed: 2 hubs + `num_buildings` + 1 destination.
+        needed: usize,
+    },
+    /// `episode_len` is 0 or above [`MAX_EPISODE_LEN`].
+    EpisodeLen {
+        /// The rejected value.
+        got: u32,
+    },
+    /// `radar_slots` is above [`MAX_AGENTS`].
+    RadarSlots {
+        /// The rejected value.
+        got: usize,
+    },
+    /// `arena_margin` is negative, infinite or NaN.
+    ArenaMargin {
+        /// The rejected value.
+        got: Real,
+    },
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Agents { got } => {
+                write!(f, "num_agents must be between 1 and {MAX_AGENTS}, got {got}")
+            }
+            Self::MapSize { got } => {
+                write!(f, "map_size must be between 2 and {MAX_MAP_SIZE} cells, got {got}")
+            }
+            Self::TooCrowded { cells, needed } => write!(
+                f,
+                "num_buildings does not fit: the map has {cells} cells but 2 hubs, the buildings \
+                 and one destination need {needed}"
+            ),
+            Self::EpisodeLen { got } => {
+                write!(f, "episode_len must be between 1 and {MAX_EPISODE_LEN} steps, got {got}")
+            }
+            Self::RadarSlots { got } => {
+                write!(f, "radar_slots must be at most {MAX_AGENTS}, got {got}")
+            }
+            Self::ArenaMargin { got } => {
+                write!(f, "arena_margin must be a finite, non-negative number of metres, got {got}")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+impl EnvConfig {
+    /// Checks that the config can run; the first problem found is returned.
+    ///
+    /// # Example
+    /// ```
+    /// use fmaac_core::{ConfigError, EnvConfig};
+    /// assert!(EnvConfig::default().validate().is_ok());
+    /// let crowded = EnvConfig { map_size: 3, num_buildings: 7, ..EnvConfig::default() };
+    /// assert_eq!(crowded.validate(), Err(ConfigError::TooCrowded { cells: 9, needed: 10 }));
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.num_agents == 0 || self.num_agents > MAX_AGENTS {
+            return Err(ConfigError::Agents { got: self.num_agents });
+        }
+        if self.map_size < 2 || self.map_size > MAX_MAP_SIZE {
+            return Err(ConfigError::MapSize { got: self.map_size });
+        }
+        let cells = self.map_size * self.map_size;
+        let needed = self.num_buildings.saturating_add(3);
+        if needed > cells {
+            return Err(ConfigError::TooCrowded { cells, needed });
+        }
+        if self.episode_len == 0 || self.episode_len > MAX_EPISODE_LEN {
+            return Err(ConfigError::EpisodeLen { got: self.episode_len });
+        }
+        if let Some(slots) = self.radar_slots
+            && slots > MAX_AGENTS
+        {
+            return Err(ConfigError::RadarSlots { got: slots });
+        }
+        if let Some(m) = self.arena_margin
+            && !(m.is_finite() && m >= 0.0)
+        {
+            return Err(ConfigError::ArenaMargin { got: m });
+        }
+        Ok(())
+    }
+
+    /// RADAR slots for other UAVs after resolving the default.
+    pub fn resolved_radar_slots(&self) -> usize {
+        self.radar_slots.unwrap_or(self.num_agents.saturating_sub(1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_invalid_field_is_named() {
+        let base = EnvConfig::default();
+        let cases = [
+            (EnvConfig { num_agents: 0, ..base.clone() }, ConfigError::Agents { got: 0 }),
+            (EnvConfig { num_agents: 1000, ..base.clone() }, ConfigError::Agents { got: 1000 }),
+            (EnvConfig { map_size: 1, ..base.clone() }, ConfigError::MapSize { got: 1 }),
+            (EnvConfig { map_size: 100_000, ..base.clone() }, ConfigError::MapSize { got: 100_000 }),
+            (
+                EnvConfig { map_size: 2, num_buildings: 2, ..base.clone() },
+                ConfigError::TooCrowded { cells: 4, needed: 5 },
+            ),
+            (
+                EnvConfig { num_buildings: usize::MAX, ..base.clone() },
+                ConfigError::TooCrowded { cells: 169, needed: usize::MAX },
+            ),
+            (EnvConfig { episode_len: 0, ..base.clone() }, ConfigError::EpisodeLen { got: 0 }),
+            (EnvConfig { radar_slots: Some(65), ..base.clone() }, ConfigError::RadarSlots { got: 65 }),
+            (EnvConfig { arena_margin: Some(-1.0), ..base.clone() }, ConfigError::ArenaMargin { got: -1.0 }),
+        ];
+        for (cfg, want) in cases {
+            assert_eq!(cfg.validate(), Err(want.clone()), "{cfg:?}");
+            let msg = alloc::format!("{want}");
+            assert!(msg.contains("must") || msg.contains("does not fit"), "{msg}");
+        }
+        let nan = EnvConfig { arena_margin: Some(Real::NAN), ..base.clone() };
+        assert!(matches!(nan.validate(), Err(ConfigError::ArenaMargin { .. })));
+    }
+
+    #[test]
+    fn smallest_valid_configs_pass() {
+        let tiny = EnvConfig { num_agents: 1, map_size: 2, num_buildings: 1, ..EnvConfig::default() };
+        assert_eq!(tiny.validate(), Ok(()));
+        assert_eq!(EnvConfig { max_small: 0, max_big: 0, ..tiny }.validate(), Ok(()));
+    }
+}
