@@ -24,7 +24,10 @@ pub struct Aabb {
 impl Aabb {
     /// The box centred at `center` with half extents `half`.
     pub fn from_center(center: Vec3, half: Vec3) -> Self {
-        Self { min: center - half, max: center + half }
+        Self {
+            min: center - half,
+            max: center + half,
+        }
     }
 
     /// Centre of the box.
@@ -178,7 +181,10 @@ pub fn sphere_cast_box(origin: Vec3, dir: Vec3, r: Real, max_dist: Real, b: &Aab
     // corner discs; the ray enters the union where it enters the first piece.
     let gx = Vec2::new(rr, 0.0);
     let gz = Vec2::new(0.0, rr);
-    let mut t = min_opt(ray_rect(o, d, lo - gx, hi + gx), ray_rect(o, d, lo - gz, hi + gz));
+    let mut t = min_opt(
+        ray_rect(o, d, lo - gx, hi + gx),
+        ray_rect(o, d, lo - gz, hi + gz),
+    );
     for c in [lo, hi, Vec2::new(lo.x, hi.y), Vec2::new(hi.x, lo.y)] {
         t = min_opt(t, ray_disc(o, d, c, rr));
     }
@@ -225,27 +231,71 @@ mod tests {
     #[test]
     fn grazing_the_top_edge_uses_the_reduced_radius() {
         // 0.1 m above the top (y = 2): cross-section radius sqrt(0.195^2 - 0.1^2).
-        let t = sphere_cast_box(Vec3::new(-3.0, 2.1, 0.0), Vec3::X, 0.195, 3.25, &unit_box()).unwrap();
+        let t =
+            sphere_cast_box(Vec3::new(-3.0, 2.1, 0.0), Vec3::X, 0.195, 3.25, &unit_box()).unwrap();
         let rr = (0.195f32 * 0.195 - 0.01).sqrt();
         assert!((t - (2.5 - rr)).abs() < 1e-6, "{t}");
-        assert_eq!(sphere_cast_box(Vec3::new(-3.0, 2.2, 0.0), Vec3::X, 0.195, 3.25, &unit_box()), None);
+        assert_eq!(
+            sphere_cast_box(Vec3::new(-3.0, 2.2, 0.0), Vec3::X, 0.195, 3.25, &unit_box()),
+            None
+        );
     }
 
     #[test]
     fn misses_and_range_limit() {
         let b = unit_box();
-        assert_eq!(sphere_cast_box(Vec3::new(-3.0, 1.0, 0.0), Vec3::NEG_X, 0.195, 3.25, &b), None);
-        assert_eq!(sphere_cast_box(Vec3::new(-5.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b), None);
-        assert_eq!(sphere_cast_box(Vec3::new(-3.0, 1.0, 0.8), Vec3::X, 0.195, 3.25, &b), None);
-        assert_eq!(sphere_cast_box(Vec3::new(0.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b), Some(0.0));
+        assert_eq!(
+            sphere_cast_box(Vec3::new(-3.0, 1.0, 0.0), Vec3::NEG_X, 0.195, 3.25, &b),
+            None
+        );
+        assert_eq!(
+            sphere_cast_box(Vec3::new(-5.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b),
+            None
+        );
+        assert_eq!(
+            sphere_cast_box(Vec3::new(-3.0, 1.0, 0.8), Vec3::X, 0.195, 3.25, &b),
+            None
+        );
+        assert_eq!(
+            sphere_cast_box(Vec3::new(0.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b),
+            Some(0.0)
+        );
     }
 
     #[test]
     fn sphere_cast_against_sphere() {
-        let t = sphere_cast_sphere(Vec3::ZERO, Vec3::Z, 0.195, 3.25, Vec3::new(0.0, 0.0, 2.0), 0.42).unwrap();
+        let t = sphere_cast_sphere(
+            Vec3::ZERO,
+            Vec3::Z,
+            0.195,
+            3.25,
+            Vec3::new(0.0, 0.0, 2.0),
+            0.42,
+        )
+        .unwrap();
         assert!((t - (2.0 - 0.615)).abs() < 1e-6);
-        assert_eq!(sphere_cast_sphere(Vec3::ZERO, Vec3::NEG_Z, 0.195, 3.25, Vec3::new(0.0, 0.0, 2.0), 0.42), None);
-        assert_eq!(sphere_cast_sphere(Vec3::ZERO, Vec3::Z, 0.195, 3.25, Vec3::new(0.0, 0.7, 2.0), 0.42), None);
+        assert_eq!(
+            sphere_cast_sphere(
+                Vec3::ZERO,
+                Vec3::NEG_Z,
+                0.195,
+                3.25,
+                Vec3::new(0.0, 0.0, 2.0),
+                0.42
+            ),
+            None
+        );
+        assert_eq!(
+            sphere_cast_sphere(
+                Vec3::ZERO,
+                Vec3::Z,
+                0.195,
+                3.25,
+                Vec3::new(0.0, 0.7, 2.0),
+                0.42
+            ),
+            None
+        );
     }
 
     #[test]
@@ -275,7 +325,7 @@ mod tests {
     proptest! {
         #[test]
         fn sphere_cast_box_matches_marching(
-            ox in -4.0f32..4.0, oy in -0.5f32..3.0, oz in -4.0f32..4.0, angle in 0.0f32..6.2832,
+            ox in -4.0f32..4.0, oy in -0.5f32..3.0, oz in -4.0f32..4.0, angle in 0.0f32..core::f32::consts::TAU,
         ) {
             let origin = Vec3::new(ox, oy, oz);
             let dir = Vec3::new(angle.cos(), 0.0, angle.sin());

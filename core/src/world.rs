@@ -209,14 +209,19 @@ impl World {
     /// delivered for both kinds, and every hold matches its cargo's carrier.
     pub fn cargo_conserved(&self) -> bool {
         let active = |k| self.cargo.iter().filter(|c| c.kind == k).count() as u32;
-        let counts_ok = self.counts.spawned_small == active(CargoKind::Small) + self.counts.delivered_small
+        let counts_ok = self.counts.spawned_small
+            == active(CargoKind::Small) + self.counts.delivered_small
             && self.counts.spawned_big == active(CargoKind::Big) + self.counts.delivered_big;
-        let holds_ok = self.uavs.iter().enumerate().all(|(u, uav)| match uav.holding {
-            None => self.cargo.iter().all(|c| !carried_by(c, u)),
-            Some(h) => self
-                .cargo_index(h.cargo)
-                .is_some_and(|i| self.cargo[i].kind == h.kind && carried_by(&self.cargo[i], u)),
-        });
+        let holds_ok = self
+            .uavs
+            .iter()
+            .enumerate()
+            .all(|(u, uav)| match uav.holding {
+                None => self.cargo.iter().all(|c| !carried_by(c, u)),
+                Some(h) => self
+                    .cargo_index(h.cargo)
+                    .is_some_and(|i| self.cargo[i].kind == h.kind && carried_by(&self.cargo[i], u)),
+            });
         let carriers_ok = self.cargo.iter().all(|c| match c.carrier {
             Carrier::Waiting => true,
             Carrier::One(a) => self.holds(a, c.id),
@@ -226,7 +231,10 @@ impl World {
     }
 
     fn holds(&self, uav: usize, id: CargoId) -> bool {
-        self.uavs.get(uav).and_then(|u| u.holding).is_some_and(|h| h.cargo == id)
+        self.uavs
+            .get(uav)
+            .and_then(|u| u.holding)
+            .is_some_and(|h| h.cargo == id)
     }
 }
 

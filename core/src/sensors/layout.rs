@@ -55,10 +55,24 @@ pub struct ObsLayout {
 impl ObsLayout {
     /// The layout with `radar_slots` slots for other UAVs.
     pub fn new(radar_slots: usize) -> Self {
-        let raycast = Span { start: 0, len: RAYCAST_LEN };
-        let ins = Span { start: RAYCAST_LEN, len: INS_LEN };
-        let radar = Span { start: RAYCAST_LEN + INS_LEN, len: RADAR_SLOT_LEN * radar_slots + RADAR_FIXED_LEN };
-        Self { raycast, ins, radar, radar_slots }
+        let raycast = Span {
+            start: 0,
+            len: RAYCAST_LEN,
+        };
+        let ins = Span {
+            start: RAYCAST_LEN,
+            len: INS_LEN,
+        };
+        let radar = Span {
+            start: RAYCAST_LEN + INS_LEN,
+            len: RADAR_SLOT_LEN * radar_slots + RADAR_FIXED_LEN,
+        };
+        Self {
+            raycast,
+            ins,
+            radar,
+            radar_slots,
+        }
     }
 
     /// Floats per observation.
@@ -73,6 +87,10 @@ impl ObsLayout {
 
     /// The sensors by name, in vector order.
     pub fn sensors(&self) -> [(&'static str, Span); 3] {
-        [("raycast", self.raycast), ("ins", self.ins), ("radar", self.radar)]
+        [
+            ("raycast", self.raycast),
+            ("ins", self.ins),
+            ("radar", self.radar),
+        ]
     }
 }

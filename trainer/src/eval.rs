@@ -1,0 +1,289 @@
+//! `trainer eval`: play whole episodes with a policy and summarise them.
+
+use std::str::FromStr;
+
+use anyhow::{Result, bail};
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, Policy, RandomPolicy};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::stats::Summary;
+
+/// Which policy to evaluate.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PolicySpec {
+    /// Uniformly random actions.
+    Random,
+}
+
+impl FromStr for PolicySpec {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "random" => Ok(Self::Random),
+            other => bail!("unknown policy {other:?}: expected \"random\""),
+        }
+    }
+}
+
+impl PolicySpec {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Random => "random",
+        }
+    }
+
+    fn build(&self) -> Box<dyn Policy + Send> {
+        match self {
+            Self::Random => Box::new(RandomPolicy),
+        }
+    }
+}
+
+/// The metrics of one evaluation episode.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EpisodeResult {
+    /// Environment seed of the episode.
+    pub seed: u64,
+    /// Small cargo delivered.
+    pub small: u32,
+    /// Big cargo delivered.
+    pub big: u32,
+    /// small + 1.5 big.
+    pub score: f64,
+    /// Total path length of all UAVs (m).
+    pub movement: f64,
+    /// Collision events (per UAV).
+    pub collisions: u32,
+    /// Score per 1000 m.
+    pub score_per_1000m: f64,
+    /// Mean of the per-UAV returns.
+    pub mean_return: f64,
+}
+
+/// Plays one episode of `cfg.episode_len` steps from `seed`.
+pub fn run_episode(
+    cfg: &EnvConfig,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    seed: u64,
+) -> Result<EpisodeResult> {
+    let mut env = Env::new(cfg.clone())?;
+    env.reset(seed);
+    let n = cfg.num_agents;
+    let mut rng = EnvRng::new(seed ^ 0x9E37_79B9_7F4A_7C15);
+    let mut actions = vec![Action::Hover; n];
+    let mut probs = vec![0.0; n * Action::COUNT];
+    let layout = *env.layout();
+    while !env.is_done() {
+        policy.act(
+            env.observations(),
+            &layout,
+            mode,
+            &mut rng,
+            &mut probs,
+            &mut actions,
+        );
+        env.step(&actions)?;
+    }
+    let m = env.metrics();
+    Ok(EpisodeResult {
+        seed,
+        small: m.small_delivered,
+        big: m.big_delivered,
+        score: m.score() as f64,
+        movement: m.movement,
+        collisions: m.collisions,
+        score_per_1000m: m.score_per_1000m() as f64,
+        mean_return: m.mean_return(),
+    })
+}
+
+/// Summaries of every metric over the episodes.
+#[derive(Clone, Debug, Serialize)]
+pub struct MetricSummaries {
+    /// Score per episode.
+    pub score: Summary,
+    /// Small deliveries per episode.
+    pub small: Summary,
+    /// Big deliveries per episode.
+    pub big: Summary,
+    /// Movement (m) per episode.
+    pub movement: Summary,
+    /// Collisions per episode.
+    pub collisions: Summary,
+    /// Score per 1000 m per episode.
+    pub score_per_1000m: Summary,
+    /// Mean per-UAV return per episode.
+    pub mean_return: Summary,
+}
+
+/// The result of `trainer eval`, as printed with `--json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalReport {
+    /// Policy name.
+    pub policy: String,
+    /// Greedy or sampled actions.
+    pub mode: &'static str,
+    /// Episodes played.
+    pub episodes: usize,
+    /// Steps per episode.
+    pub steps: u32,
+    /// Seed of the first episode (episode i uses seed + i).
+    pub seed: u64,
+    /// The environment.
+    pub env: EnvConfig,
+    /// Mean Score.
+    pub score_mean: f64,
+    /// Mean small deliveries.
+    pub small_mean: f64,
+    /// Mean big deliveries.
+    pub big_mean: f64,
+    /// Mean movement (m).
+    pub movement_mean: f64,
+    /// Mean collisions.
+    pub collisions_mean: f64,
+    /// Mean Score per 1000 m.
+    pub score_per_1000m_mean: f64,
+    /// Full summaries.
+    pub summary: MetricSummaries,
+    /// Every episode.
+    pub per_episode: Vec<EpisodeResult>,
+}
+
+/// Evaluates `spec` on `episodes` episodes (seeds `seed..seed + episodes`),
+/// in parallel, with a progress bar on stderr.
+pub fn evaluate(
+    cfg: &EnvConfig,
+    spec: &PolicySpec,
+    mode: ActMode,
+    episodes: usize,
+    seed: u64,
+    quiet: bool,
+) -> Result<EvalReport> {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(episodes as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, eta {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(format!("eval {}", spec.name()));
+    let results: Result<Vec<_>> = (0..episodes as u64)
+        .into_par_iter()
+        .map(|i| {
+            let mut policy = spec.build();
+            let r = run_episode(cfg, policy.as_mut(), mode, seed.wrapping_add(i));
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let per_episode = results?;
+    let col =
+        |f: fn(&EpisodeResult) -> f64| Summary::of(&per_episode.iter().map(f).collect::<Vec<_>>());
+    let summary = MetricSummaries {
+        score: col(|e| e.score),
+        small: col(|e| e.small as f64),
+        big: col(|e| e.big as f64),
+        movement: col(|e| e.movement),
+        collisions: col(|e| e.collisions as f64),
+        score_per_1000m: col(|e| e.score_per_1000m),
+        mean_return: col(|e| e.mean_return),
+    };
+    Ok(EvalReport {
+        policy: spec.name().to_string(),
+        mode: match mode {
+            ActMode::Greedy => "greedy",
+            ActMode::Sample => "sample",
+        },
+        episodes,
+        steps: cfg.episode_len,
+        seed,
+        env: cfg.clone(),
+        score_mean: summary.score.mean,
+        small_mean: summary.small.mean,
+        big_mean: summary.big.mean,
+        movement_mean: summary.movement.mean,
+        collisions_mean: summary.collisions.mean,
+        score_per_1000m_mean: summary.score_per_1000m.mean,
+        summary,
+        per_episode,
+    })
+}
+
+impl EvalReport {
+    /// A human-readable table.
+    pub fn to_table(&self) -> String {
+        let mut s = format!(
+            "policy {} ({}), {} episodes x {} steps, {} UAVs, seeds {}..{}\n",
+            self.policy,
+            self.mode,
+            self.episodes,
+            self.steps,
+            self.env.num_agents,
+            self.seed,
+            self.seed.wrapping_add(self.episodes as u64)
+        );
+        s += &format!(
+            "{:<18}{:>10}{:>10}{:>10}{:>10}{:>10}\n",
+            "metric", "mean", "std", "min", "median", "max"
+        );
+        let rows: [(&str, &Summary); 7] = [
+            ("score", &self.summary.score),
+            ("small delivered", &self.summary.small),
+            ("big delivered", &self.summary.big),
+            ("movement (m)", &self.summary.movement),
+            ("collisions", &self.summary.collisions),
+            ("score / 1000 m", &self.summary.score_per_1000m),
+            ("mean return", &self.summary.mean_return),
+        ];
+        for (name, m) in rows {
+            s += &format!(
+                "{name:<18}{:>10.2}{:>10.2}{:>10.2}{:>10.2}{:>10.2}\n",
+                m.mean, m.std, m.min, m.median, m.max
+            );
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluation_is_deterministic_and_counts_what_happened() {
+        let cfg = EnvConfig {
+            episode_len: 200,
+            ..EnvConfig::default()
+        };
+        let a = evaluate(&cfg, &PolicySpec::Random, ActMode::Greedy, 3, 5, true).unwrap();
+        let b = evaluate(&cfg, &PolicySpec::Random, ActMode::Greedy, 3, 5, true).unwrap();
+        assert_eq!(a.per_episode, b.per_episode);
+        assert_eq!(
+            a.per_episode.iter().map(|e| e.seed).collect::<Vec<_>>(),
+            [5, 6, 7]
+        );
+        // Random UAVs always move: a 200-step episode flies some metres.
+        assert!(a.movement_mean > 1.0, "{}", a.movement_mean);
+        let json = serde_json::to_value(&a).unwrap();
+        for key in [
+            "score_mean",
+            "small_mean",
+            "big_mean",
+            "movement_mean",
+            "collisions_mean",
+            "score_per_1000m_mean",
+        ] {
+            assert!(json[key].is_number(), "{key}");
+        }
+        assert!("nope".parse::<PolicySpec>().is_err());
+    }
+}
