@@ -68,7 +68,7 @@ pub use config::{ConfigError, EnvConfig, ObsScaling};
 pub use env::{Env, StepError, StepResult};
 pub use event::Event;
 pub use metrics::EpisodeMetrics;
-pub use policy::{ActMode, Policy, RandomPolicy};
+pub use policy::{ActMode, HeuristicPolicy, Policy, RandomPolicy};
 pub use rng::EnvRng;
 pub use sensors::ObsLayout;
 pub use world::{Cargo, CargoId, CargoKind, Carrier, Cell, World};

@@ -3,7 +3,8 @@
 use std::str::FromStr;
 
 use anyhow::{Result, bail};
-use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, Policy, RandomPolicy};
+use fmaac_core::sensors::Scale;
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, Policy, RandomPolicy};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -15,6 +16,8 @@ use crate::stats::Summary;
 pub enum PolicySpec {
     /// Uniformly random actions.
     Random,
+    /// The scripted planner.
+    Heuristic,
 }
 
 impl FromStr for PolicySpec {
@@ -22,7 +25,8 @@ impl FromStr for PolicySpec {
     fn from_str(s: &str) -> Result<Self> {
         match s {
             "random" => Ok(Self::Random),
-            other => bail!("unknown policy {other:?}: expected \"random\""),
+            "heuristic" => Ok(Self::Heuristic),
+            other => bail!("unknown policy {other:?}: expected \"random\" or \"heuristic\""),
         }
     }
 }
@@ -31,12 +35,14 @@ impl PolicySpec {
     fn name(&self) -> &'static str {
         match self {
             Self::Random => "random",
+            Self::Heuristic => "heuristic",
         }
     }
 
-    fn build(&self) -> Box<dyn Policy + Send> {
+    fn build(&self, cfg: &EnvConfig) -> Box<dyn Policy + Send> {
         match self {
             Self::Random => Box::new(RandomPolicy),
+            Self::Heuristic => Box::new(HeuristicPolicy::new(Scale::for_config(cfg))),
         }
     }
 }
@@ -178,7 +184,7 @@ pub fn evaluate(
     let results: Result<Vec<_>> = (0..episodes as u64)
         .into_par_iter()
         .map(|i| {
-            let mut policy = spec.build();
+            let mut policy = spec.build(cfg);
             let r = run_episode(cfg, policy.as_mut(), mode, seed.wrapping_add(i));
             bar.inc(1);
             r

@@ -4,8 +4,10 @@
 //! [`ObsLayout`] says) to action probabilities; [`Policy::act`] turns them
 //! into actions, greedily or by sampling with the caller's RNG.
 
+mod heuristic;
 mod random;
 
+pub use heuristic::HeuristicPolicy;
 pub use random::RandomPolicy;
 
 use crate::action::Action;

@@ -4,9 +4,11 @@ mod ins;
 mod layout;
 mod radar;
 mod raycast;
+mod view;
 
 pub use layout::{INS_LEN, ObsLayout, RADAR_FIXED_LEN, RADAR_SLOT_LEN, RAYCAST_LEN, Span};
 pub use raycast::{RAY_DIRECTIONS, RayHit, cast_ray};
+pub use view::{Neighbour, ObsView, Ray};
 
 use alloc::vec::Vec;
 
