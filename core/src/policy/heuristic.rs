@@ -28,14 +28,14 @@ use crate::world::CargoKind;
 const LOW_ALT: Real = 2.5;
 /// Cruise altitude of the top UAV of a pair; a lone big holder waits here
 /// over its cube.
-const PAIR_TOP_ALT: Real = 4.0;
+const PAIR_TOP_ALT: Real = 4.5;
 /// Cruise altitude of UAVs on their way to pick something up.
 const FETCH_ALT: Real = 3.0;
 /// Where the next in line waits beside a hub: high enough that carriers
 /// pass below it.
-const STAGE_ALT: Real = 5.0;
+const STAGE_ALT: Real = 3.5;
 /// Altitude where idle UAVs wait.
-const IDLE_ALT: Real = 6.0;
+const IDLE_ALT: Real = 5.5;
 /// Below this a UAV may meet a building, so it moves sideways only near the
 /// column of its target.
 const SAFE_ALT: Real = 2.45;
@@ -48,6 +48,10 @@ const CENTRING: Real = 0.3;
 const OCCUPIED: Real = 0.9;
 /// A UAV waiting for a column to clear hovers this far from it.
 const STAGE_OFFSET: Real = 1.2;
+/// How far a UAV slips sideways out of a hub column at low altitude (m).
+const LOW_EXIT: Real = 1.0;
+/// Free ray length needed beyond the exit spot (m).
+const BUILDING_CLEARANCE: Real = 0.6;
 /// Idle UAVs keep at least this far (horizontally) from hub columns.
 const HUB_CLEARANCE: Real = 2.0;
 /// Height of the top UAV over the pad when a pair delivers.
@@ -55,6 +59,8 @@ const PAIR_TOP_DELIVERY_ALT: Real = 2.5;
 /// Braking deceleration of the speed profile, horizontal and vertical (m/s^2).
 const BRAKE_H: Real = 15.0;
 const BRAKE_V: Real = 10.0;
+/// Altitude errors below this (m) ask for no vertical speed.
+const ALT_DEADBAND: Real = 0.12;
 /// UAVs closer than this push each other away (m), at up to this speed (m/s).
 const REPULSION_RANGE: Real = 1.5;
 const REPULSION_SPEED: Real = 4.0;
@@ -182,7 +188,10 @@ fn assign(v: &ObsView, free: &mut Vec<(Vec3, bool)>) -> Option<Task> {
                 let Some(Task::Fetch { cube, .. } | Task::Stage { cube }) = slot else { continue };
                 for (u, (p, _)) in free.iter().enumerate() {
                     // Ties broken by position so every UAV agrees.
-                    let key = (p.distance(*cube), p.x, p.z, u, t);
+                    // Horizontal distance counts most, so the UAV waiting
+                    // over a column is the one that goes down it.
+                    let d = horizontal_distance(*p, *cube) + 0.5 * (p.y - cube.y).abs();
+                    let key = (d, p.x, p.z, u, t);
                     if best.is_none_or(|b| (key.0, key.1, key.2) < (b.0, b.1, b.2)) {
                         best = Some(key);
                     }
@@ -247,10 +256,10 @@ impl Leg {
         let mut column = xz(self.target);
         let mut off = column - xz(me);
         let others = v.neighbours.iter().filter(|n| Some(n.position) != self.partner);
-        // A column holding a UAV that is not well above us is busy: wait
-        // beside it.
+        // A column holding a UAV near our altitude is busy: wait beside it.
+        // One well above or below leaves room to come in over or under it.
         let busy = off.length() > OCCUPIED
-            && others.clone().any(|n| xz(n.position).distance(column) < OCCUPIED && n.position.y < me.y + 1.0);
+            && others.clone().any(|n| xz(n.position).distance(column) < OCCUPIED && (n.position.y - me.y).abs() < 1.0);
         let mut goal_y = self.cruise;
         if busy {
             column = beside(v, column);
@@ -260,11 +269,9 @@ impl Leg {
         } else if off.length() <= CENTRING && me.y < self.cruise {
             goal_y = me.y.max(self.target.y);
         }
-        // Do not descend onto a UAV below in the same column.
-        if goal_y < me.y {
-            for n in others.filter(|n| n.position.y < me.y && xz(n.position).distance(column) < OCCUPIED) {
-                goal_y = goal_y.max(n.position.y + 1.2);
-            }
+        // Keep well above any UAV below in the same column, even as it climbs.
+        for n in others.filter(|n| n.position.y < me.y && xz(n.position).distance(column) < OCCUPIED) {
+            goal_y = goal_y.max(n.position.y + 1.2);
         }
         // Low and away from the target column, stay centred in the current
         // cell (cell centres are whole metres) while climbing.
@@ -274,7 +281,12 @@ impl Leg {
         }
         let d = off.length();
         let horizontal = if d > 0.0 { off / d * profile(d, BRAKE_H) } else { Vec2::ZERO };
-        Vec3::new(horizontal.x, profile(goal_y - me.y, BRAKE_V), horizontal.y)
+        // Cruise altitude only needs to be roughly right: a dead band stops
+        // the up-down chatter that would steal every other step from travel.
+        let dy = goal_y - me.y;
+        let cruising = goal_y == self.cruise && goal_y != self.target.y;
+        let vertical = if cruising && dy.abs() < ALT_DEADBAND { 0.0 } else { profile(dy, BRAKE_V) };
+        Vec3::new(horizontal.x, vertical, horizontal.y)
     }
 }
 
@@ -293,6 +305,43 @@ fn beside(v: &ObsView, column: Vec2) -> Vec2 {
         .unwrap_or(column + dir * STAGE_OFFSET)
 }
 
+/// Ray indices of the four axis directions (+z, +x, -x, -z) and their
+/// unit vectors in the (x, z) plane.
+const AXIS_RAYS: [(usize, Vec2); 4] =
+    [(0, Vec2::new(0.0, 1.0)), (3, Vec2::new(1.0, 0.0)), (4, Vec2::new(-1.0, 0.0)), (7, Vec2::new(0.0, -1.0))];
+
+/// A way out of a hub column at low altitude, so the next UAV can come down
+/// while this one climbs next door: the spot [`LOW_EXIT`] along an axis whose
+/// ray sees no building in the neighbouring cell, preferring the side
+/// toward `toward`. `None` once out of the column, or when no side is free.
+///
+/// Moving along an axis, centred in its row, the UAV sweeps only that row,
+/// which is exactly what the ray of that axis sees.
+fn low_exit(v: &ObsView, column: Vec3, toward: Vec3) -> Option<Vec3> {
+    let me = v.position;
+    if me.y >= SAFE_ALT || horizontal_distance(me, column) > OCCUPIED {
+        return None;
+    }
+    let want = xz(toward) - xz(column);
+    let moved = xz(me) - xz(column);
+    let hubs = [xz(v.small_hub), xz(v.big_hub)];
+    AXIS_RAYS
+        .iter()
+        .filter(|(r, d)| {
+            // Rays start where we are, so count the way already covered.
+            let ray = v.rays[*r];
+            !ray.building || ray.distance > LOW_EXIT + BUILDING_CLEARANCE - moved.dot(*d)
+        })
+        .map(|(_, d)| *d)
+        .filter(|d| hubs.iter().all(|h| h.distance(xz(column) + *d * LOW_EXIT) > 0.5))
+        // Keep going the way we already slipped; else toward where we head.
+        .max_by(|a, b| (3.0 * moved.dot(*a) + a.dot(want)).total_cmp(&(3.0 * moved.dot(*b) + b.dot(want))))
+        .map(|d| {
+            let p = xz(column) + d * LOW_EXIT;
+            Vec3::new(p.x, me.y.max(crate::params::CARRY_MIN_HEIGHT + 0.1), p.y)
+        })
+}
+
 /// The leg a task flies.
 fn leg(v: &ObsView, task: Task) -> Leg {
     let plain = |target: Vec3, cruise: Real| Leg { target, cruise, partner: None };
@@ -303,12 +352,22 @@ fn leg(v: &ObsView, task: Task) -> Leg {
             let depth = if kind == CargoKind::Small { SMALL_CARGO * 0.5 } else { 0.1 };
             plain(Vec3::new(cube.x, top + UAV_RADIUS - depth, cube.z), FETCH_ALT)
         }
-        Task::Stage { cube } => {
-            let spot = beside(v, xz(cube));
-            plain(Vec3::new(spot.x, STAGE_ALT, spot.y), STAGE_ALT)
-        }
-        Task::CarrySmall { pad } => plain(Vec3::new(pad.x, 1.1, pad.z), LOW_ALT),
-        Task::WaitForPartner { cube } => plain(Vec3::new(cube.x, PAIR_TOP_ALT, cube.z), PAIR_TOP_ALT),
+        // Next in line waits over the column, above the UAV working in it,
+        // and comes down as soon as that one has left sideways.
+        Task::Stage { cube } => plain(Vec3::new(cube.x, STAGE_ALT, cube.z), STAGE_ALT),
+        Task::CarrySmall { pad } => match low_exit(v, v.small_hub, pad) {
+            Some(spot) => plain(spot, spot.y),
+            None => plain(Vec3::new(pad.x, 1.1, pad.z), LOW_ALT),
+        },
+        // A lone holder climbs out of the column and waits beside it, leaving
+        // the column to the partner waiting above.
+        Task::WaitForPartner { cube } => match low_exit(v, cube, v.small_hub) {
+            Some(spot) => plain(spot, spot.y),
+            None => {
+                let spot = beside(v, xz(cube));
+                plain(Vec3::new(spot.x, LOW_ALT, spot.y), LOW_ALT)
+            }
+        },
         Task::CarryBig { pad, top: false, partner } => {
             Leg { target: Vec3::new(pad.x, 1.0, pad.z), cruise: LOW_ALT, partner: Some(partner) }
         }
@@ -356,10 +415,14 @@ impl Policy for HeuristicPolicy {
             self.view.read(row, layout, &self.scale);
             let t = task(&self.view, &mut self.free);
             let mut want = leg(&self.view, t).velocity(&self.view) + repulsion(&self.view, t);
-            // The bottom UAV of a pair waits when its partner lags behind.
-            if let Task::CarryBig { top: false, partner, .. } = t
-                && horizontal_distance(partner, self.view.position) > PAIR_LAG
-            {
+            // The bottom UAV of a pair waits when its partner lags behind;
+            // the top one climbs over its partner before closing in.
+            let hold = match t {
+                Task::CarryBig { top: false, partner, .. } => horizontal_distance(partner, self.view.position) > PAIR_LAG,
+                Task::CarryBig { top: true, partner, .. } => self.view.position.y < partner.y + 0.9,
+                _ => false,
+            };
+            if hold {
                 want.x = 0.0;
                 want.z = 0.0;
             }
