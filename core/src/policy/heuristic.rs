@@ -48,10 +48,18 @@ const CENTRING: Real = 0.3;
 const OCCUPIED: Real = 0.9;
 /// A UAV waiting for a column to clear hovers this far from it.
 const STAGE_OFFSET: Real = 1.2;
+/// A building this close along an axis ray stands in the next cell (m).
+const ADJACENT: Real = 0.6;
+/// How far the centring target leans away from such a building (m).
+const LEAN: Real = 0.03;
 /// How far a UAV slips sideways out of a hub column at low altitude (m).
 const LOW_EXIT: Real = 1.0;
 /// Free ray length needed beyond the exit spot (m).
 const BUILDING_CLEARANCE: Real = 0.6;
+/// Horizontal offset (m) under which a UAV counts as centred ...
+const SETTLED: Real = 0.03;
+/// ... and the weight of horizontal velocity errors then.
+const SETTLED_WEIGHT: Real = 0.2;
 /// Idle UAVs keep at least this far (horizontally) from hub columns.
 const HUB_CLEARANCE: Real = 2.0;
 /// Height of the top UAV over the pad when a pair delivers.
@@ -66,6 +74,8 @@ const REPULSION_RANGE: Real = 1.5;
 const REPULSION_SPEED: Real = 4.0;
 /// The bottom UAV of a pair waits when the top is this far behind (m).
 const PAIR_LAG: Real = 2.0;
+/// UAVs within this height of each other dodge vertically (m).
+const DODGE_BAND: Real = 0.4;
 /// Softmax temperature turning action costs into probabilities.
 const TEMPERATURE: Real = 0.5;
 
@@ -176,12 +186,15 @@ fn assign(v: &ObsView, free: &mut Vec<(Vec3, bool)>) -> Option<Task> {
     free.extend(v.neighbours.iter().filter(|n| n.holding.is_none()).map(|n| (n.position, false)));
     let small = waiting_cube(v, CargoKind::Small);
     let big = waiting_cube(v, CargoKind::Big);
-    let fetches = [small.map(|cube| Task::Fetch { cube, kind: CargoKind::Small }), big.map(|cube| Task::Fetch { cube, kind: CargoKind::Big })];
-    let stages = [
-        small.map(|cube| Task::Stage { cube }),
-        big.filter(|&c| !has_lone_holder(v, c)).map(|cube| Task::Stage { cube }),
+    // Small cargo first: one UAV carries it, so it earns a point in about
+    // half the UAV time a big cargo needs per point.
+    let rounds = [
+        [small.map(|cube| Task::Fetch { cube, kind: CargoKind::Small }), None],
+        [big.map(|cube| Task::Fetch { cube, kind: CargoKind::Big }), None],
+        [small.map(|cube| Task::Stage { cube }), None],
+        [big.filter(|&c| !has_lone_holder(v, c)).map(|cube| Task::Stage { cube }), None],
     ];
-    for mut slots in [fetches, stages] {
+    for mut slots in rounds {
         loop {
             let mut best: Option<(Real, Real, Real, usize, usize)> = None;
             for (t, slot) in slots.iter().enumerate() {
@@ -250,10 +263,20 @@ struct Leg {
 }
 
 impl Leg {
-    /// Desired velocity from the UAV's position, given the other UAVs.
-    fn velocity(&self, v: &ObsView) -> Vec3 {
+    /// Desired velocity from the UAV's position, given the other UAVs, and
+    /// how much horizontal velocity errors matter against vertical ones.
+    fn velocity(&self, v: &ObsView) -> (Vec3, Real) {
         let me = v.position;
         let mut column = xz(self.target);
+        // Near the column, lean away from buildings right beside it: the
+        // last centimetres of centring are noisy, and a wall is 8 cm away.
+        if xz(me).distance(column) < CENTRING {
+            for (r, d) in AXIS_RAYS {
+                if v.rays[r].building && v.rays[r].distance < ADJACENT {
+                    column -= d * LEAN;
+                }
+            }
+        }
         let mut off = column - xz(me);
         let others = v.neighbours.iter().filter(|n| Some(n.position) != self.partner);
         // A column holding a UAV near our altitude is busy: wait beside it.
@@ -266,8 +289,11 @@ impl Leg {
             off = column - xz(me);
         } else if off.length() <= COLUMN {
             goal_y = self.target.y;
-        } else if off.length() <= CENTRING && me.y < self.cruise {
-            goal_y = me.y.max(self.target.y);
+        } else if off.length() <= CENTRING {
+            // Nearly over it: come down to just above the rooftops while
+            // centring, but no lower until centred.
+            let roof = (SAFE_ALT + 0.1).max(self.target.y);
+            goal_y = if me.y > roof { roof } else { me.y.max(self.target.y) };
         }
         // Keep well above any UAV below in the same column, even as it climbs.
         for n in others.filter(|n| n.position.y < me.y && xz(n.position).distance(column) < OCCUPIED) {
@@ -286,7 +312,10 @@ impl Leg {
         let dy = goal_y - me.y;
         let cruising = goal_y == self.cruise && goal_y != self.target.y;
         let vertical = if cruising && dy.abs() < ALT_DEADBAND { 0.0 } else { profile(dy, BRAKE_V) };
-        Vec3::new(horizontal.x, vertical, horizontal.y)
+        // Centred within tolerance, vertical progress matters more than the
+        // last horizontal centimetres.
+        let weight = if d < SETTLED { SETTLED_WEIGHT } else { 1.0 };
+        (Vec3::new(horizontal.x, vertical, horizontal.y), weight)
     }
 }
 
@@ -402,7 +431,12 @@ fn repulsion(v: &ObsView, task: Task) -> Vec3 {
     let mut push = Vec3::ZERO;
     for n in v.neighbours.iter().filter(|n| n.distance < REPULSION_RANGE && Some(n.position) != partner) {
         let away = v.position - n.position;
-        let dir = if n.distance > 1e-4 { away / n.distance } else { Vec3::X };
+        let mut dir = if n.distance > 1e-4 { away / n.distance } else { Vec3::X };
+        // Two UAVs on one level would only push sideways, often head-on:
+        // the one further along x (then z) also climbs out of the way.
+        if away.y.abs() < DODGE_BAND && (v.position.x, v.position.z) > (n.position.x, n.position.z) {
+            dir.y += 1.0;
+        }
         push += dir * REPULSION_SPEED * (REPULSION_RANGE - n.distance) / REPULSION_RANGE;
     }
     push
@@ -414,7 +448,8 @@ impl Policy for HeuristicPolicy {
         for (row, probs) in obs.chunks_exact(len).zip(out.chunks_exact_mut(Action::COUNT)) {
             self.view.read(row, layout, &self.scale);
             let t = task(&self.view, &mut self.free);
-            let mut want = leg(&self.view, t).velocity(&self.view) + repulsion(&self.view, t);
+            let (mut want, weight) = leg(&self.view, t).velocity(&self.view);
+            want += repulsion(&self.view, t);
             // The bottom UAV of a pair waits when its partner lags behind;
             // the top one climbs over its partner before closing in.
             let hold = match t {
@@ -428,7 +463,8 @@ impl Policy for HeuristicPolicy {
             }
             let mut best = Real::INFINITY;
             for (p, a) in probs.iter_mut().zip(Action::ALL) {
-                let cost = (next_velocity(self.view.velocity, a) - want).length_squared();
+                let e = next_velocity(self.view.velocity, a) - want;
+                let cost = weight * (e.x * e.x + e.z * e.z) + e.y * e.y;
                 *p = cost;
                 best = best.min(cost);
             }
