@@ -60,6 +60,15 @@ const BUILDING_CLEARANCE: Real = 0.6;
 const SETTLED: Real = 0.03;
 /// ... and the weight of horizontal velocity errors then.
 const SETTLED_WEIGHT: Real = 0.2;
+/// Altitude of the low route (m): the hanging cube touches pads from
+/// here, and the rays see every rooftop above 1.005 m.
+const LOW_ROUTE_ALT: Real = 1.2;
+/// Above this a carrier takes the high road.
+const LOW_ROUTE_MAX: Real = 1.6;
+/// An axis offset under this (m) needs no leg: the pad is reached.
+const LOW_ROUTE_DONE: Real = 0.3;
+/// Weight of cross-track velocity errors on a rail.
+const RAIL_WEIGHT: Real = 3.0;
 /// Idle UAVs keep at least this far (horizontally) from hub columns.
 const HUB_CLEARANCE: Real = 2.0;
 /// Height of the top UAV over the pad when a pair delivers.
@@ -260,12 +269,15 @@ struct Leg {
     cruise: Real,
     /// The pair partner, who shares the column on purpose.
     partner: Option<Vec3>,
+    /// Moving along one axis through low cells: keep the cross-track
+    /// coordinate tight, since the walls of the next row are 8 cm away.
+    rail: bool,
 }
 
 impl Leg {
     /// Desired velocity from the UAV's position, given the other UAVs, and
-    /// how much horizontal velocity errors matter against vertical ones.
-    fn velocity(&self, v: &ObsView) -> (Vec3, Real) {
+    /// how much x and z velocity errors matter against vertical ones.
+    fn velocity(&self, v: &ObsView) -> (Vec3, Vec2) {
         let me = v.position;
         let mut column = xz(self.target);
         // Near the column, lean away from buildings right beside it: the
@@ -314,7 +326,15 @@ impl Leg {
         let vertical = if cruising && dy.abs() < ALT_DEADBAND { 0.0 } else { profile(dy, BRAKE_V) };
         // Centred within tolerance, vertical progress matters more than the
         // last horizontal centimetres.
-        let weight = if d < SETTLED { SETTLED_WEIGHT } else { 1.0 };
+        let settled = if d < SETTLED { SETTLED_WEIGHT } else { 1.0 };
+        let mut weight = Vec2::splat(settled);
+        if self.rail {
+            if off.x.abs() < off.y.abs() {
+                weight.x = RAIL_WEIGHT;
+            } else {
+                weight.y = RAIL_WEIGHT;
+            }
+        }
         (Vec3::new(horizontal.x, vertical, horizontal.y), weight)
     }
 }
@@ -363,17 +383,70 @@ fn low_exit(v: &ObsView, column: Vec3, toward: Vec3) -> Option<Vec3> {
         })
         .map(|(_, d)| *d)
         .filter(|d| hubs.iter().all(|h| h.distance(xz(column) + *d * LOW_EXIT) > 0.5))
-        // Keep going the way we already slipped; else toward where we head.
-        .max_by(|a, b| (3.0 * moved.dot(*a) + a.dot(want)).total_cmp(&(3.0 * moved.dot(*b) + b.dot(want))))
+        // Keep going the way we already slipped; else away from a building
+        // next door (sliding along its wall invites a scrape); else toward
+        // where we head.
+        .max_by(|a, b| exit_score(v, *a, moved, want).total_cmp(&exit_score(v, *b, moved, want)))
         .map(|d| {
             let p = xz(column) + d * LOW_EXIT;
             Vec3::new(p.x, me.y.max(crate::params::CARRY_MIN_HEIGHT + 0.1), p.y)
         })
 }
 
+fn exit_score(v: &ObsView, d: Vec2, moved: Vec2, want: Vec2) -> Real {
+    let beside = AXIS_RAYS
+        .iter()
+        .filter(|(r, _)| v.rays[*r].building && v.rays[*r].distance < ADJACENT)
+        .map(|(_, n)| -n.dot(d))
+        .sum::<Real>();
+    10.0 * moved.dot(d) + 2.0 * beside + d.dot(want) / want.length().max(1e-3)
+}
+
+/// The next waypoint of a low, rook-like route to `pad` for a UAV that is
+/// already low: along one axis, centred in its row of cells, when that
+/// axis's ray sees no building before the turn. A small cargo hanging 1.2 m
+/// below touches its pad from [`LOW_ROUTE_ALT`], so the carrier delivers in
+/// passing, with no climb and no descent. `None` when high, or when every
+/// axis still needed is blocked (then it climbs over).
+fn low_route(v: &ObsView, pad: Vec3) -> Option<Vec3> {
+    let me = v.position;
+    if me.y > LOW_ROUTE_MAX {
+        return None;
+    }
+    let to = xz(pad) - xz(me);
+    let cell = Vec2::new(libm::roundf(me.x), libm::roundf(me.z));
+    let hubs = [xz(v.small_hub), xz(v.big_hub)];
+    // Each axis still to cover, the ray that looks along it, and the
+    // waypoint at its end (keeping the other coordinate on the row centre).
+    let legs = [
+        (to.x, if to.x > 0.0 { 3 } else { 4 }, Vec2::new(pad.x, cell.y)),
+        (to.y, if to.y > 0.0 { 0 } else { 7 }, Vec2::new(cell.x, pad.z)),
+    ];
+    let open = |&(delta, ray, end): &(Real, usize, Vec2)| {
+        let r = v.rays[ray];
+        let clear = !r.building || r.distance > delta.abs() + 0.5;
+        // Never slip through a hub column, where others come down.
+        let start = xz(me);
+        let through_hub = hubs.iter().any(|h| {
+            let t = (*h - start).dot(end - start) / (end - start).length_squared().max(1e-6);
+            (0.0..=1.0).contains(&t) && (start + (end - start) * t).distance(*h) < OCCUPIED && h.distance(start) > OCCUPIED
+        });
+        delta.abs() > LOW_ROUTE_DONE && clear && !through_hub
+    };
+    let mut options: Vec<_> = legs.iter().filter(|l| open(l)).collect();
+    if legs.iter().all(|l| l.0.abs() <= LOW_ROUTE_DONE) {
+        return Some(Vec3::new(pad.x, LOW_ROUTE_ALT, pad.z));
+    }
+    // Longer axis first, and keep to the axis we are already moving along.
+    let speed = |l: &&(Real, usize, Vec2)| if l.1 == 3 || l.1 == 4 { v.velocity.x.abs() } else { v.velocity.z.abs() };
+    options.sort_by(|a, b| (speed(b) + b.0.abs()).total_cmp(&(speed(a) + a.0.abs())));
+    options.first().map(|l| Vec3::new(l.2.x, LOW_ROUTE_ALT, l.2.y))
+}
+
 /// The leg a task flies.
 fn leg(v: &ObsView, task: Task) -> Leg {
-    let plain = |target: Vec3, cruise: Real| Leg { target, cruise, partner: None };
+    let plain = |target: Vec3, cruise: Real| Leg { target, cruise, partner: None, rail: false };
+    let rail = |target: Vec3| Leg { target, cruise: target.y, partner: None, rail: true };
     match task {
         Task::Fetch { cube, kind } => {
             // Aim a little into the cube so the touch happens on the way.
@@ -384,28 +457,28 @@ fn leg(v: &ObsView, task: Task) -> Leg {
         // Next in line waits over the column, above the UAV working in it,
         // and comes down as soon as that one has left sideways.
         Task::Stage { cube } => plain(Vec3::new(cube.x, STAGE_ALT, cube.z), STAGE_ALT),
-        Task::CarrySmall { pad } => match low_exit(v, v.small_hub, pad) {
-            Some(spot) => plain(spot, spot.y),
+        Task::CarrySmall { pad } => match low_exit(v, v.small_hub, pad).or_else(|| low_route(v, pad)) {
+            Some(spot) => rail(spot),
             None => plain(Vec3::new(pad.x, 1.1, pad.z), LOW_ALT),
         },
         // A lone holder climbs out of the column and waits beside it, leaving
         // the column to the partner waiting above.
         Task::WaitForPartner { cube } => match low_exit(v, cube, v.small_hub) {
-            Some(spot) => plain(spot, spot.y),
+            Some(spot) => rail(spot),
             None => {
                 let spot = beside(v, xz(cube));
                 plain(Vec3::new(spot.x, LOW_ALT, spot.y), LOW_ALT)
             }
         },
         Task::CarryBig { pad, top: false, partner } => {
-            Leg { target: Vec3::new(pad.x, 1.0, pad.z), cruise: LOW_ALT, partner: Some(partner) }
+            Leg { target: Vec3::new(pad.x, 1.0, pad.z), cruise: LOW_ALT, partner: Some(partner), rail: false }
         }
         Task::CarryBig { pad, top: true, partner } => {
             // The top UAV keeps over its partner, and comes down with it at
             // the pad so the cube's midpoint reaches the pad.
             let at_pad = horizontal_distance(partner, pad) < CENTRING;
             let y = if at_pad { PAIR_TOP_DELIVERY_ALT.max(partner.y + 1.4) } else { PAIR_TOP_ALT };
-            Leg { target: Vec3::new(partner.x, y, partner.z), cruise: y, partner: Some(partner) }
+            Leg { target: Vec3::new(partner.x, y, partner.z), cruise: y, partner: Some(partner), rail: false }
         }
         Task::Idle => {
             let mut spot = xz(v.position);
@@ -464,7 +537,7 @@ impl Policy for HeuristicPolicy {
             let mut best = Real::INFINITY;
             for (p, a) in probs.iter_mut().zip(Action::ALL) {
                 let e = next_velocity(self.view.velocity, a) - want;
-                let cost = weight * (e.x * e.x + e.z * e.z) + e.y * e.y;
+                let cost = weight.x * e.x * e.x + weight.y * e.z * e.z + e.y * e.y;
                 *p = cost;
                 best = best.min(cost);
             }
