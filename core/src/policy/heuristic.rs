@@ -69,6 +69,8 @@ const LOW_ROUTE_MAX: Real = 1.6;
 const LOW_ROUTE_DONE: Real = 0.3;
 /// Weight of cross-track velocity errors on a rail.
 const RAIL_WEIGHT: Real = 3.0;
+/// ... and the speed along it (m/s) under which that axis is settled.
+const LOW_ROUTE_SETTLED: Real = 2.0;
 /// Idle UAVs keep at least this far (horizontally) from hub columns.
 const HUB_CLEARANCE: Real = 2.0;
 /// Height of the top UAV over the pad when a pair delivers.
@@ -422,6 +424,12 @@ fn low_route(v: &ObsView, pad: Vec3) -> Option<Vec3> {
         (to.x, if to.x > 0.0 { 3 } else { 4 }, Vec2::new(pad.x, cell.y)),
         (to.y, if to.y > 0.0 { 0 } else { 7 }, Vec2::new(cell.x, pad.z)),
     ];
+    // An axis is done when close and nearly stopped along it, so momentum
+    // does not carry the UAV past the turn into the next row's walls.
+    let needed = |delta: Real, ray: usize| {
+        let speed = if ray == 3 || ray == 4 { v.velocity.x } else { v.velocity.z };
+        delta.abs() > LOW_ROUTE_DONE || speed.abs() > LOW_ROUTE_SETTLED
+    };
     let open = |&(delta, ray, end): &(Real, usize, Vec2)| {
         let r = v.rays[ray];
         let clear = !r.building || r.distance > delta.abs() + 0.5;
@@ -431,10 +439,10 @@ fn low_route(v: &ObsView, pad: Vec3) -> Option<Vec3> {
             let t = (*h - start).dot(end - start) / (end - start).length_squared().max(1e-6);
             (0.0..=1.0).contains(&t) && (start + (end - start) * t).distance(*h) < OCCUPIED && h.distance(start) > OCCUPIED
         });
-        delta.abs() > LOW_ROUTE_DONE && clear && !through_hub
+        needed(delta, ray) && clear && !through_hub
     };
     let mut options: Vec<_> = legs.iter().filter(|l| open(l)).collect();
-    if legs.iter().all(|l| l.0.abs() <= LOW_ROUTE_DONE) {
+    if legs.iter().all(|l| !needed(l.0, l.1)) {
         return Some(Vec3::new(pad.x, LOW_ROUTE_ALT, pad.z));
     }
     // Longer axis first, and keep to the axis we are already moving along.
