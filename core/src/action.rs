@@ -1,8 +1,7 @@
 //! The seven discrete actions of a UAV.
 
 /// One UAV's action for one step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Action {
     /// No input: every axis decays.
@@ -26,15 +25,8 @@ impl Action {
     /// Number of actions.
     pub const COUNT: usize = 7;
     /// All actions, by index.
-    pub const ALL: [Action; 7] = [
-        Action::Hover,
-        Action::Forward,
-        Action::Backward,
-        Action::Right,
-        Action::Left,
-        Action::Up,
-        Action::Down,
-    ];
+    pub const ALL: [Action; 7] =
+        [Action::Hover, Action::Forward, Action::Backward, Action::Right, Action::Left, Action::Up, Action::Down];
 
     /// The action with this index, if it is one (0..7).
     pub fn from_index(index: usize) -> Option<Self> {

@@ -9,9 +9,8 @@ use crate::params::{CARRY_MIN_HEIGHT, CONTACT_SKIN, UAV_RADIUS};
 use crate::world::{Building, Uav};
 
 /// What a UAV touched.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Obstacle {
     /// The building with this index.
     Building(usize),
@@ -60,20 +59,13 @@ pub fn resolve(uavs: &mut [Uav], buildings: &[Building], arena: Option<(Real, Re
                 stop_into(&mut uav.velocity, normal);
             }
         }
-        let floor = if uav.holding.is_some() {
-            CARRY_MIN_HEIGHT
-        } else {
-            UAV_RADIUS
-        };
+        let floor = if uav.holding.is_some() { CARRY_MIN_HEIGHT } else { UAV_RADIUS };
         if uav.position.y < floor {
             uav.position.y = floor;
             stop_into(&mut uav.velocity, Vec3::Y);
         }
         if let Some((lo, hi)) = arena {
-            for (p, v) in [
-                (&mut uav.position.x, &mut uav.velocity.x),
-                (&mut uav.position.z, &mut uav.velocity.z),
-            ] {
+            for (p, v) in [(&mut uav.position.x, &mut uav.velocity.x), (&mut uav.position.z, &mut uav.velocity.z)] {
                 if *p < lo {
                     *p = lo;
                     *v = v.max(0.0);
@@ -103,12 +95,7 @@ impl ContactTracker {
     /// Finds the contacts of this step (gap under [`CONTACT_SKIN`]) and
     /// calls `begun(uav, obstacle)` for each one that did not exist in the
     /// previous step. A UAV-UAV contact is reported for both UAVs.
-    pub fn update(
-        &mut self,
-        uavs: &[Uav],
-        buildings: &[Building],
-        mut begun: impl FnMut(usize, Obstacle),
-    ) {
+    pub fn update(&mut self, uavs: &[Uav], buildings: &[Building], mut begun: impl FnMut(usize, Obstacle)) {
         core::mem::swap(&mut self.previous, &mut self.current);
         self.current.clear();
         let reach = UAV_RADIUS + CONTACT_SKIN;
@@ -145,20 +132,12 @@ mod tests {
     use crate::world::Cell;
 
     fn uav(x: Real, y: Real, z: Real, vx: Real) -> Uav {
-        Uav {
-            position: Vec3::new(x, y, z),
-            velocity: Vec3::new(vx, 0.0, 0.0),
-            holding: None,
-            motor_off: false,
-        }
+        Uav { position: Vec3::new(x, y, z), velocity: Vec3::new(vx, 0.0, 0.0), holding: None, motor_off: false }
     }
 
     fn building() -> Building {
         let aabb = Aabb::from_center(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.5, 1.0, 0.5));
-        Building {
-            cell: Cell { i: 6, k: 6 },
-            aabb,
-        }
+        Building { cell: Cell { i: 6, k: 6 }, aabb }
     }
 
     #[test]
@@ -173,19 +152,15 @@ mod tests {
     fn overlapping_uavs_split_the_overlap() {
         let mut uavs = [uav(0.0, 3.0, 0.0, 1.0), uav(0.5, 3.0, 0.0, -1.0)];
         resolve(&mut uavs, &[], None);
-        assert!(
-            (uavs[0].position.x + 0.17).abs() < 1e-6 && (uavs[1].position.x - 0.67).abs() < 1e-6
-        );
+        assert!((uavs[0].position.x + 0.17).abs() < 1e-6 && (uavs[1].position.x - 0.67).abs() < 1e-6);
         assert_eq!((uavs[0].velocity.x, uavs[1].velocity.x), (0.0, 0.0));
     }
 
     #[test]
     fn floor_and_carry_height() {
         let mut uavs = [uav(0.0, 0.1, 0.0, 0.0), uav(3.0, 0.5, 0.0, 0.0)];
-        uavs[1].holding = Some(crate::world::Hold {
-            kind: crate::world::CargoKind::Small,
-            cargo: crate::world::CargoId(0),
-        });
+        uavs[1].holding =
+            Some(crate::world::Hold { kind: crate::world::CargoKind::Small, cargo: crate::world::CargoId(0) });
         resolve(&mut uavs, &[], Some((-1.0, 1.0)));
         assert_eq!(uavs[0].position.y, UAV_RADIUS);
         assert_eq!(uavs[1].position.y, CARRY_MIN_HEIGHT);
@@ -195,27 +170,14 @@ mod tests {
     #[test]
     fn a_contact_is_reported_once() {
         let mut t = ContactTracker::default();
-        let uavs = [
-            uav(-0.92, 1.0, 0.0, 0.0),
-            uav(5.0, 3.0, 0.0, 0.0),
-            uav(5.84, 3.0, 0.0, 0.0),
-        ];
+        let uavs = [uav(-0.92, 1.0, 0.0, 0.0), uav(5.0, 3.0, 0.0, 0.0), uav(5.84, 3.0, 0.0, 0.0)];
         let mut seen = Vec::new();
         for _ in 0..3 {
             t.update(&uavs, &[building()], |u, o| seen.push((u, o)));
         }
-        assert_eq!(
-            seen,
-            [
-                (0, Obstacle::Building(0)),
-                (1, Obstacle::Uav(2)),
-                (2, Obstacle::Uav(1))
-            ]
-        );
+        assert_eq!(seen, [(0, Obstacle::Building(0)), (1, Obstacle::Uav(2)), (2, Obstacle::Uav(1))]);
         // Leaving and coming back counts again.
-        t.update(&[uav(-3.0, 1.0, 0.0, 0.0)], &[building()], |_, _| {
-            panic!("no contact")
-        });
+        t.update(&[uav(-3.0, 1.0, 0.0, 0.0)], &[building()], |_, _| panic!("no contact"));
         t.update(&uavs[..1], &[building()], |u, o| seen.push((u, o)));
         assert_eq!(seen.len(), 4);
     }

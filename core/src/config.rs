@@ -12,9 +12,8 @@ pub const MAX_MAP_SIZE: usize = 128;
 pub const MAX_EPISODE_LEN: u32 = 10_000_000;
 
 /// How observation vectors are scaled.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ObsScaling {
     /// World units as the original sends them: metres and metres per second.
     #[default]
@@ -29,9 +28,8 @@ pub enum ObsScaling {
 ///
 /// Build one with [`EnvConfig::default`] (the paper's training setup) and
 /// adjust fields; [`EnvConfig::validate`] says whether it can run.
-#[derive(Clone, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
     /// Number of UAVs (paper: NumAgent = 5).
     pub num_agents: usize,
@@ -117,16 +115,10 @@ impl core::fmt::Display for ConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::Agents { got } => {
-                write!(
-                    f,
-                    "num_agents must be between 1 and {MAX_AGENTS}, got {got}"
-                )
+                write!(f, "num_agents must be between 1 and {MAX_AGENTS}, got {got}")
             }
             Self::MapSize { got } => {
-                write!(
-                    f,
-                    "map_size must be between 2 and {MAX_MAP_SIZE} cells, got {got}"
-                )
+                write!(f, "map_size must be between 2 and {MAX_MAP_SIZE} cells, got {got}")
             }
             Self::TooCrowded { cells, needed } => write!(
                 f,
@@ -134,19 +126,13 @@ impl core::fmt::Display for ConfigError {
                  and one destination need {needed}"
             ),
             Self::EpisodeLen { got } => {
-                write!(
-                    f,
-                    "episode_len must be between 1 and {MAX_EPISODE_LEN} steps, got {got}"
-                )
+                write!(f, "episode_len must be between 1 and {MAX_EPISODE_LEN} steps, got {got}")
             }
             Self::RadarSlots { got } => {
                 write!(f, "radar_slots must be at most {MAX_AGENTS}, got {got}")
             }
             Self::ArenaMargin { got } => {
-                write!(
-                    f,
-                    "arena_margin must be a finite, non-negative number of metres, got {got}"
-                )
+                write!(f, "arena_margin must be a finite, non-negative number of metres, got {got}")
             }
         }
     }
@@ -166,9 +152,7 @@ impl EnvConfig {
     /// ```
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.num_agents == 0 || self.num_agents > MAX_AGENTS {
-            return Err(ConfigError::Agents {
-                got: self.num_agents,
-            });
+            return Err(ConfigError::Agents { got: self.num_agents });
         }
         if self.map_size < 2 || self.map_size > MAX_MAP_SIZE {
             return Err(ConfigError::MapSize { got: self.map_size });
@@ -179,9 +163,7 @@ impl EnvConfig {
             return Err(ConfigError::TooCrowded { cells, needed });
         }
         if self.episode_len == 0 || self.episode_len > MAX_EPISODE_LEN {
-            return Err(ConfigError::EpisodeLen {
-                got: self.episode_len,
-            });
+            return Err(ConfigError::EpisodeLen { got: self.episode_len });
         }
         if let Some(slots) = self.radar_slots
             && slots > MAX_AGENTS
@@ -198,8 +180,7 @@ impl EnvConfig {
 
     /// RADAR slots for other UAVs after resolving the default.
     pub fn resolved_radar_slots(&self) -> usize {
-        self.radar_slots
-            .unwrap_or(self.num_agents.saturating_sub(1))
+        self.radar_slots.unwrap_or(self.num_agents.saturating_sub(1))
     }
 }
 
@@ -211,112 +192,35 @@ mod tests {
     fn each_invalid_field_is_named() {
         let base = EnvConfig::default();
         let cases = [
+            (EnvConfig { num_agents: 0, ..base.clone() }, ConfigError::Agents { got: 0 }),
+            (EnvConfig { num_agents: 1000, ..base.clone() }, ConfigError::Agents { got: 1000 }),
+            (EnvConfig { map_size: 1, ..base.clone() }, ConfigError::MapSize { got: 1 }),
+            (EnvConfig { map_size: 100_000, ..base.clone() }, ConfigError::MapSize { got: 100_000 }),
             (
-                EnvConfig {
-                    num_agents: 0,
-                    ..base.clone()
-                },
-                ConfigError::Agents { got: 0 },
+                EnvConfig { map_size: 2, num_buildings: 2, ..base.clone() },
+                ConfigError::TooCrowded { cells: 4, needed: 5 },
             ),
             (
-                EnvConfig {
-                    num_agents: 1000,
-                    ..base.clone()
-                },
-                ConfigError::Agents { got: 1000 },
+                EnvConfig { num_buildings: usize::MAX, ..base.clone() },
+                ConfigError::TooCrowded { cells: 169, needed: usize::MAX },
             ),
-            (
-                EnvConfig {
-                    map_size: 1,
-                    ..base.clone()
-                },
-                ConfigError::MapSize { got: 1 },
-            ),
-            (
-                EnvConfig {
-                    map_size: 100_000,
-                    ..base.clone()
-                },
-                ConfigError::MapSize { got: 100_000 },
-            ),
-            (
-                EnvConfig {
-                    map_size: 2,
-                    num_buildings: 2,
-                    ..base.clone()
-                },
-                ConfigError::TooCrowded {
-                    cells: 4,
-                    needed: 5,
-                },
-            ),
-            (
-                EnvConfig {
-                    num_buildings: usize::MAX,
-                    ..base.clone()
-                },
-                ConfigError::TooCrowded {
-                    cells: 169,
-                    needed: usize::MAX,
-                },
-            ),
-            (
-                EnvConfig {
-                    episode_len: 0,
-                    ..base.clone()
-                },
-                ConfigError::EpisodeLen { got: 0 },
-            ),
-            (
-                EnvConfig {
-                    radar_slots: Some(65),
-                    ..base.clone()
-                },
-                ConfigError::RadarSlots { got: 65 },
-            ),
-            (
-                EnvConfig {
-                    arena_margin: Some(-1.0),
-                    ..base.clone()
-                },
-                ConfigError::ArenaMargin { got: -1.0 },
-            ),
+            (EnvConfig { episode_len: 0, ..base.clone() }, ConfigError::EpisodeLen { got: 0 }),
+            (EnvConfig { radar_slots: Some(65), ..base.clone() }, ConfigError::RadarSlots { got: 65 }),
+            (EnvConfig { arena_margin: Some(-1.0), ..base.clone() }, ConfigError::ArenaMargin { got: -1.0 }),
         ];
         for (cfg, want) in cases {
             assert_eq!(cfg.validate(), Err(want.clone()), "{cfg:?}");
             let msg = alloc::format!("{want}");
-            assert!(
-                msg.contains("must") || msg.contains("does not fit"),
-                "{msg}"
-            );
+            assert!(msg.contains("must") || msg.contains("does not fit"), "{msg}");
         }
-        let nan = EnvConfig {
-            arena_margin: Some(Real::NAN),
-            ..base.clone()
-        };
-        assert!(matches!(
-            nan.validate(),
-            Err(ConfigError::ArenaMargin { .. })
-        ));
+        let nan = EnvConfig { arena_margin: Some(Real::NAN), ..base.clone() };
+        assert!(matches!(nan.validate(), Err(ConfigError::ArenaMargin { .. })));
     }
 
     #[test]
     fn smallest_valid_configs_pass() {
-        let tiny = EnvConfig {
-            num_agents: 1,
-            map_size: 2,
-            num_buildings: 1,
-            ..EnvConfig::default()
-        };
+        let tiny = EnvConfig { num_agents: 1, map_size: 2, num_buildings: 1, ..EnvConfig::default() };
         assert_eq!(tiny.validate(), Ok(()));
-        assert_eq!(
-            EnvConfig {
-                max_small: 0,
-                max_big: 0,
-                ..tiny
-            }
-            .validate(),
-            Ok(())
-        );
+        assert_eq!(EnvConfig { max_small: 0, max_big: 0, ..tiny }.validate(), Ok(()));
     }
 }

@@ -29,26 +29,13 @@ fn target_of(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
     let uav = &world.uavs[u];
     if let Some(h) = uav.holding {
         let c = &world.cargo[world.cargo_index(h.cargo)?];
-        return Some((
-            TargetKey {
-                cargo: c.id,
-                delivering: true,
-            },
-            c.destination,
-        ));
+        return Some((TargetKey { cargo: c.id, delivering: true }, c.destination));
     }
     let mut best: Option<(Real, TargetKey, Vec3)> = None;
     for c in world.cargo.iter().filter(|c| c.is_available()) {
         let d = distance(uav.position, c.position);
         if best.is_none_or(|(bd, ..)| d < bd) {
-            best = Some((
-                d,
-                TargetKey {
-                    cargo: c.id,
-                    delivering: false,
-                },
-                c.position,
-            ));
+            best = Some((d, TargetKey { cargo: c.id, delivering: false }, c.position));
         }
     }
     best.map(|(_, k, p)| (k, p))
@@ -65,8 +52,7 @@ impl DrivingReward {
     pub fn reset(&mut self, world: &World) {
         self.previous.clear();
         for u in 0..world.uavs.len() {
-            self.previous
-                .push(target_of(world, u).map(|(k, p)| (k, distance(world.uavs[u].position, p))));
+            self.previous.push(target_of(world, u).map(|(k, p)| (k, distance(world.uavs[u].position, p))));
         }
     }
 

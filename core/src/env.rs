@@ -41,10 +41,7 @@ impl core::fmt::Display for StepError {
             Self::ActionCount { expected, got } => {
                 write!(f, "expected one action per UAV ({expected}), got {got}")
             }
-            Self::EpisodeOver { len } => write!(
-                f,
-                "the episode is over after {len} steps; reset the environment"
-            ),
+            Self::EpisodeOver { len } => write!(f, "the episode is over after {len} steps; reset the environment"),
         }
     }
 }
@@ -136,8 +133,7 @@ impl Env {
         self.rng = EnvRng::new(seed);
         self.world = generate(&self.cfg, &mut self.rng);
         self.contacts.clear();
-        self.contacts
-            .update(&self.world.uavs, &self.world.buildings, |_, _| {});
+        self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
         self.driving.reset(&self.world);
         self.metrics = EpisodeMetrics::new(self.cfg.num_agents);
         self.rewards.fill(0.0);
@@ -150,44 +146,21 @@ impl Env {
     pub fn step(&mut self, actions: &[Action]) -> Result<StepResult<'_>, StepError> {
         let n = self.cfg.num_agents;
         if actions.len() != n {
-            return Err(StepError::ActionCount {
-                expected: n,
-                got: actions.len(),
-            });
+            return Err(StepError::ActionCount { expected: n, got: actions.len() });
         }
         if self.metrics.steps >= self.cfg.episode_len {
-            return Err(StepError::EpisodeOver {
-                len: self.cfg.episode_len,
-            });
+            return Err(StepError::EpisodeOver { len: self.cfg.episode_len });
         }
         self.rewards.fill(0.0);
         self.events.clear();
-        for ((uav, &action), before) in self
-            .world
-            .uavs
-            .iter_mut()
-            .zip(actions)
-            .zip(&mut self.before)
-        {
+        for ((uav, &action), before) in self.world.uavs.iter_mut().zip(actions).zip(&mut self.before) {
             *before = uav.position;
             motion::advance(uav, action);
         }
         self.collide();
-        cargo::step(
-            &mut self.world,
-            &self.cfg,
-            &mut self.rng,
-            &mut self.rewards,
-            &mut self.events,
-        );
+        cargo::step(&mut self.world, &self.cfg, &mut self.rng, &mut self.rewards, &mut self.events);
         self.driving.step(&self.world, &mut self.rewards);
-        let path: f64 = self
-            .world
-            .uavs
-            .iter()
-            .zip(&self.before)
-            .map(|(u, b)| length(u.position - *b) as f64)
-            .sum();
+        let path: f64 = self.world.uavs.iter().zip(&self.before).map(|(u, b)| length(u.position - *b) as f64).sum();
         self.metrics.record(&self.rewards, &self.events, path);
         self.observe();
         Ok(StepResult {
@@ -210,11 +183,10 @@ impl Env {
         }
         collision::resolve(&mut self.world.uavs, &self.world.buildings, self.arena);
         let (uavs, rewards, events) = (&mut self.world.uavs, &mut self.rewards, &mut self.events);
-        self.contacts
-            .update(uavs, &self.world.buildings, |u, with| {
-                rewards[u] += R_COLLISION;
-                events.push(Event::Collision { uav: u, with });
-            });
+        self.contacts.update(uavs, &self.world.buildings, |u, with| {
+            rewards[u] += R_COLLISION;
+            events.push(Event::Collision { uav: u, with });
+        });
         if cutoff {
             for e in events.iter() {
                 if let Event::Collision { uav, .. } = *e
@@ -229,14 +201,7 @@ impl Env {
     fn observe(&mut self) {
         let len = self.layout.len();
         for (u, out) in self.observations.chunks_exact_mut(len).enumerate() {
-            sensors::observe(
-                &self.world,
-                &self.layout,
-                &self.scale,
-                u,
-                out,
-                &mut self.scratch,
-            );
+            sensors::observe(&self.world, &self.layout, &self.scale, u, out, &mut self.scratch);
         }
     }
 
@@ -306,8 +271,7 @@ impl Env {
     #[doc(hidden)]
     pub fn refresh_for_tests(&mut self) {
         self.contacts.clear();
-        self.contacts
-            .update(&self.world.uavs, &self.world.buildings, |_, _| {});
+        self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
         self.driving.reset(&self.world);
         self.observe();
     }

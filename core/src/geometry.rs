@@ -12,8 +12,7 @@
 use crate::math::{Real, Vec2, Vec3, sqrt};
 
 /// An axis-aligned box, in metres, world frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Aabb {
     /// Smallest corner.
     pub min: Vec3,
@@ -24,10 +23,7 @@ pub struct Aabb {
 impl Aabb {
     /// The box centred at `center` with half extents `half`.
     pub fn from_center(center: Vec3, half: Vec3) -> Self {
-        Self {
-            min: center - half,
-            max: center + half,
-        }
+        Self { min: center - half, max: center + half }
     }
 
     /// Centre of the box.
@@ -181,10 +177,7 @@ pub fn sphere_cast_box(origin: Vec3, dir: Vec3, r: Real, max_dist: Real, b: &Aab
     // corner discs; the ray enters the union where it enters the first piece.
     let gx = Vec2::new(rr, 0.0);
     let gz = Vec2::new(0.0, rr);
-    let mut t = min_opt(
-        ray_rect(o, d, lo - gx, hi + gx),
-        ray_rect(o, d, lo - gz, hi + gz),
-    );
+    let mut t = min_opt(ray_rect(o, d, lo - gx, hi + gx), ray_rect(o, d, lo - gz, hi + gz));
     for c in [lo, hi, Vec2::new(lo.x, hi.y), Vec2::new(hi.x, lo.y)] {
         t = min_opt(t, ray_disc(o, d, c, rr));
     }
@@ -231,71 +224,27 @@ mod tests {
     #[test]
     fn grazing_the_top_edge_uses_the_reduced_radius() {
         // 0.1 m above the top (y = 2): cross-section radius sqrt(0.195^2 - 0.1^2).
-        let t =
-            sphere_cast_box(Vec3::new(-3.0, 2.1, 0.0), Vec3::X, 0.195, 3.25, &unit_box()).unwrap();
+        let t = sphere_cast_box(Vec3::new(-3.0, 2.1, 0.0), Vec3::X, 0.195, 3.25, &unit_box()).unwrap();
         let rr = (0.195f32 * 0.195 - 0.01).sqrt();
         assert!((t - (2.5 - rr)).abs() < 1e-6, "{t}");
-        assert_eq!(
-            sphere_cast_box(Vec3::new(-3.0, 2.2, 0.0), Vec3::X, 0.195, 3.25, &unit_box()),
-            None
-        );
+        assert_eq!(sphere_cast_box(Vec3::new(-3.0, 2.2, 0.0), Vec3::X, 0.195, 3.25, &unit_box()), None);
     }
 
     #[test]
     fn misses_and_range_limit() {
         let b = unit_box();
-        assert_eq!(
-            sphere_cast_box(Vec3::new(-3.0, 1.0, 0.0), Vec3::NEG_X, 0.195, 3.25, &b),
-            None
-        );
-        assert_eq!(
-            sphere_cast_box(Vec3::new(-5.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b),
-            None
-        );
-        assert_eq!(
-            sphere_cast_box(Vec3::new(-3.0, 1.0, 0.8), Vec3::X, 0.195, 3.25, &b),
-            None
-        );
-        assert_eq!(
-            sphere_cast_box(Vec3::new(0.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b),
-            Some(0.0)
-        );
+        assert_eq!(sphere_cast_box(Vec3::new(-3.0, 1.0, 0.0), Vec3::NEG_X, 0.195, 3.25, &b), None);
+        assert_eq!(sphere_cast_box(Vec3::new(-5.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b), None);
+        assert_eq!(sphere_cast_box(Vec3::new(-3.0, 1.0, 0.8), Vec3::X, 0.195, 3.25, &b), None);
+        assert_eq!(sphere_cast_box(Vec3::new(0.0, 1.0, 0.0), Vec3::X, 0.195, 3.25, &b), Some(0.0));
     }
 
     #[test]
     fn sphere_cast_against_sphere() {
-        let t = sphere_cast_sphere(
-            Vec3::ZERO,
-            Vec3::Z,
-            0.195,
-            3.25,
-            Vec3::new(0.0, 0.0, 2.0),
-            0.42,
-        )
-        .unwrap();
+        let t = sphere_cast_sphere(Vec3::ZERO, Vec3::Z, 0.195, 3.25, Vec3::new(0.0, 0.0, 2.0), 0.42).unwrap();
         assert!((t - (2.0 - 0.615)).abs() < 1e-6);
-        assert_eq!(
-            sphere_cast_sphere(
-                Vec3::ZERO,
-                Vec3::NEG_Z,
-                0.195,
-                3.25,
-                Vec3::new(0.0, 0.0, 2.0),
-                0.42
-            ),
-            None
-        );
-        assert_eq!(
-            sphere_cast_sphere(
-                Vec3::ZERO,
-                Vec3::Z,
-                0.195,
-                3.25,
-                Vec3::new(0.0, 0.7, 2.0),
-                0.42
-            ),
-            None
-        );
+        assert_eq!(sphere_cast_sphere(Vec3::ZERO, Vec3::NEG_Z, 0.195, 3.25, Vec3::new(0.0, 0.0, 2.0), 0.42), None);
+        assert_eq!(sphere_cast_sphere(Vec3::ZERO, Vec3::Z, 0.195, 3.25, Vec3::new(0.0, 0.7, 2.0), 0.42), None);
     }
 
     #[test]

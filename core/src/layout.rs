@@ -8,8 +8,7 @@ use crate::config::EnvConfig;
 use crate::geometry::Aabb;
 use crate::math::{Real, Vec3, distance};
 use crate::params::{
-    BUILDING_HALF_HEIGHT, BUILDING_HALF_WIDTH, SPAWN_HALF_WIDTH, SPAWN_MAX_Y, SPAWN_MIN_Y,
-    SPAWN_TRIES, UAV_RADIUS,
+    BUILDING_HALF_HEIGHT, BUILDING_HALF_WIDTH, SPAWN_HALF_WIDTH, SPAWN_MAX_Y, SPAWN_MIN_Y, SPAWN_TRIES, UAV_RADIUS,
 };
 use crate::rng::EnvRng;
 use crate::world::{Building, CargoCounts, CargoKind, Cell, Hub, Uav, World};
@@ -21,20 +20,11 @@ use crate::world::{Building, CargoCounts, CargoKind, Cell, Hub, Uav, World};
 /// the possible destinations.
 pub fn generate(cfg: &EnvConfig, rng: &mut EnvRng) -> World {
     let n = cfg.map_size;
-    let mut cells: Vec<Cell> = (0..n * n)
-        .map(|c| Cell {
-            i: (c % n) as u16,
-            k: (c / n) as u16,
-        })
-        .collect();
+    let mut cells: Vec<Cell> = (0..n * n).map(|c| Cell { i: (c % n) as u16, k: (c / n) as u16 }).collect();
     for j in (1..cells.len()).rev() {
         cells.swap(j, rng.below(j + 1));
     }
-    let hub = |kind, cell: Cell| Hub {
-        kind,
-        cell,
-        position: cell.center(n),
-    };
+    let hub = |kind, cell: Cell| Hub { kind, cell, position: cell.center(n) };
     let small_hub = hub(CargoKind::Small, cells[0]);
     let big_hub = hub(CargoKind::Big, cells[1]);
     let buildings = cells[2..2 + cfg.num_buildings]
@@ -42,15 +32,8 @@ pub fn generate(cfg: &EnvConfig, rng: &mut EnvRng) -> World {
         .map(|&cell| {
             let y = rng.uniform(0.0, 1.0);
             let c = cell.center(n) + Vec3::new(0.0, y, 0.0);
-            let half = Vec3::new(
-                BUILDING_HALF_WIDTH,
-                BUILDING_HALF_HEIGHT,
-                BUILDING_HALF_WIDTH,
-            );
-            Building {
-                cell,
-                aabb: Aabb::from_center(c, half),
-            }
+            let half = Vec3::new(BUILDING_HALF_WIDTH, BUILDING_HALF_HEIGHT, BUILDING_HALF_WIDTH);
+            Building { cell, aabb: Aabb::from_center(c, half) }
         })
         .collect();
     let mut free_cells = cells[2 + cfg.num_buildings..].to_vec();
@@ -85,8 +68,7 @@ pub fn generate(cfg: &EnvConfig, rng: &mut EnvRng) -> World {
 fn spawn_uavs(count: usize, rng: &mut EnvRng) -> Vec<Uav> {
     const SPACING: Real = 0.85;
     let mut points: Vec<Vec3> = Vec::with_capacity(count);
-    let free =
-        |p: Vec3, placed: &[Vec3]| placed.iter().all(|&q| distance(p, q) >= 2.0 * UAV_RADIUS);
+    let free = |p: Vec3, placed: &[Vec3]| placed.iter().all(|&q| distance(p, q) >= 2.0 * UAV_RADIUS);
     let mut stacked = 0;
     for _ in 0..count {
         let mut chosen = None;
@@ -101,23 +83,13 @@ fn spawn_uavs(count: usize, rng: &mut EnvRng) -> Vec<Uav> {
                 break;
             }
         }
-        let chosen = chosen
-            .or_else(|| lattice(SPACING).find(|&p| free(p, &points)))
-            .unwrap_or_else(|| {
-                stacked += 1;
-                Vec3::new(0.0, SPAWN_MAX_Y + SPACING * stacked as Real, 0.0)
-            });
+        let chosen = chosen.or_else(|| lattice(SPACING).find(|&p| free(p, &points))).unwrap_or_else(|| {
+            stacked += 1;
+            Vec3::new(0.0, SPAWN_MAX_Y + SPACING * stacked as Real, 0.0)
+        });
         points.push(chosen);
     }
-    points
-        .into_iter()
-        .map(|position| Uav {
-            position,
-            velocity: Vec3::ZERO,
-            holding: None,
-            motor_off: false,
-        })
-        .collect()
+    points.into_iter().map(|position| Uav { position, velocity: Vec3::ZERO, holding: None, motor_off: false }).collect()
 }
 
 /// Points of a cubic lattice with the given spacing inside the spawn box.
@@ -141,11 +113,7 @@ mod tests {
 
     #[test]
     fn hubs_buildings_and_destinations_use_distinct_cells() {
-        let cfg = EnvConfig {
-            map_size: 3,
-            num_buildings: 6,
-            ..EnvConfig::default()
-        };
+        let cfg = EnvConfig { map_size: 3, num_buildings: 6, ..EnvConfig::default() };
         for seed in 0..50 {
             let w = generate(&cfg, &mut EnvRng::new(seed));
             let mut used: Vec<Cell> = w.buildings.iter().map(|b| b.cell).collect();
@@ -165,13 +133,7 @@ mod tests {
     #[test]
     fn spawns_never_overlap_even_when_crowded() {
         for seed in 0..5 {
-            let w = generate(
-                &EnvConfig {
-                    num_agents: MAX_AGENTS,
-                    ..EnvConfig::default()
-                },
-                &mut EnvRng::new(seed),
-            );
+            let w = generate(&EnvConfig { num_agents: MAX_AGENTS, ..EnvConfig::default() }, &mut EnvRng::new(seed));
             for (a, ua) in w.uavs.iter().enumerate() {
                 for ub in &w.uavs[a + 1..] {
                     assert!(distance(ua.position, ub.position) >= 0.84, "seed {seed}");

@@ -8,8 +8,7 @@ use crate::math::Real;
 use crate::params::BIG_SCORE_WEIGHT;
 
 /// What an episode has achieved so far.
-#[derive(Clone, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeMetrics {
     /// Steps taken.
     pub steps: u32,
@@ -32,12 +31,7 @@ pub struct EpisodeMetrics {
 impl EpisodeMetrics {
     /// Zeroed metrics for `agents` UAVs.
     pub fn new(agents: usize) -> Self {
-        Self {
-            returns: vec![0.0; agents],
-            pickups: vec![0; agents],
-            drops: vec![0; agents],
-            ..Self::default()
-        }
+        Self { returns: vec![0.0; agents], pickups: vec![0; agents], drops: vec![0; agents], ..Self::default() }
     }
 
     /// Score = small + 1.5 big (the paper's section 5.3).
@@ -47,21 +41,13 @@ impl EpisodeMetrics {
 
     /// Score per 1000 m of movement; 0 before anything moved.
     pub fn score_per_1000m(&self) -> Real {
-        if self.movement > 0.0 {
-            (self.score() as f64 / self.movement * 1000.0) as Real
-        } else {
-            0.0
-        }
+        if self.movement > 0.0 { (self.score() as f64 / self.movement * 1000.0) as Real } else { 0.0 }
     }
 
     /// Mean of the per-UAV returns: the "mean episode reward" of the paper's
     /// learning curves.
     pub fn mean_return(&self) -> f64 {
-        if self.returns.is_empty() {
-            0.0
-        } else {
-            self.returns.iter().sum::<f64>() / self.returns.len() as f64
-        }
+        if self.returns.is_empty() { 0.0 } else { self.returns.iter().sum::<f64>() / self.returns.len() as f64 }
     }
 
     /// Counts one step's rewards, events and path length.
@@ -74,9 +60,7 @@ impl EpisodeMetrics {
         for e in events {
             match *e {
                 Event::Collision { .. } => self.collisions += 1,
-                Event::SmallPickedUp { uav, .. } | Event::BigFirstHolder { uav, .. } => {
-                    self.pickups[uav] += 1
-                }
+                Event::SmallPickedUp { uav, .. } | Event::BigFirstHolder { uav, .. } => self.pickups[uav] += 1,
                 Event::BigPaired { second, .. } => self.pickups[second] += 1,
                 Event::SmallDelivered { .. } => self.small_delivered += 1,
                 Event::BigDelivered { .. } => self.big_delivered += 1,
@@ -96,12 +80,7 @@ mod tests {
 
     #[test]
     fn score_and_efficiency() {
-        let m = EpisodeMetrics {
-            small_delivered: 10,
-            big_delivered: 4,
-            movement: 1600.0,
-            ..EpisodeMetrics::new(5)
-        };
+        let m = EpisodeMetrics { small_delivered: 10, big_delivered: 4, movement: 1600.0, ..EpisodeMetrics::new(5) };
         assert_eq!(m.score(), 16.0);
         assert!((m.score_per_1000m() - 10.0).abs() < 1e-6);
         assert_eq!(EpisodeMetrics::new(2).score_per_1000m(), 0.0);

@@ -2,18 +2,12 @@
 
 use crate::action::Action;
 use crate::math::{Real, Vec3};
-use crate::params::{
-    DT, HORIZONTAL_DECAY, HORIZONTAL_GAIN, TOP_SPEED, VERTICAL_DECAY, VERTICAL_GAIN, VERTICAL_SNAP,
-};
+use crate::params::{DT, HORIZONTAL_DECAY, HORIZONTAL_GAIN, TOP_SPEED, VERTICAL_DECAY, VERTICAL_GAIN, VERTICAL_SNAP};
 use crate::world::Uav;
 
 #[inline]
 fn horizontal(v: Real, input: i8) -> Real {
-    if input == 0 {
-        v * HORIZONTAL_DECAY
-    } else {
-        v + HORIZONTAL_GAIN * (TOP_SPEED * input as Real - v)
-    }
+    if input == 0 { v * HORIZONTAL_DECAY } else { v + HORIZONTAL_GAIN * (TOP_SPEED * input as Real - v) }
 }
 
 #[inline]
@@ -64,10 +58,7 @@ mod tests {
     fn first_step_from_rest() {
         // 0.3 * 7 = 2.1 m/s horizontally, 0.2 * 7 = 1.4 m/s vertically.
         let right = next_velocity(Vec3::ZERO, Action::Right);
-        assert!(
-            (right.x - 2.1).abs() < 1e-6 && right.y == 0.0 && right.z == 0.0,
-            "{right}"
-        );
+        assert!((right.x - 2.1).abs() < 1e-6 && right.y == 0.0 && right.z == 0.0, "{right}");
         let back = next_velocity(Vec3::ZERO, Action::Backward);
         assert!((back.z + 2.1).abs() < 1e-6 && back.x == 0.0, "{back}");
         let up = next_velocity(Vec3::ZERO, Action::Up);
@@ -76,12 +67,7 @@ mod tests {
 
     #[test]
     fn top_speed_is_7_m_s_or_0_14_m_per_step() {
-        let mut uav = Uav {
-            position: Vec3::ZERO,
-            velocity: Vec3::ZERO,
-            holding: None,
-            motor_off: false,
-        };
+        let mut uav = Uav { position: Vec3::ZERO, velocity: Vec3::ZERO, holding: None, motor_off: false };
         for _ in 0..200 {
             advance(&mut uav, Action::Forward);
         }
@@ -100,20 +86,12 @@ mod tests {
         let v = next_velocity(Vec3::new(1.0, 1.0, 1.0), Action::Right);
         assert!((v.x - 2.8).abs() < 1e-6 && (v.z - 0.96).abs() < 1e-7 && (v.y - 0.94).abs() < 1e-7);
         // Small vertical speeds snap to zero.
-        assert_eq!(
-            next_velocity(Vec3::new(0.0, 0.0105, 0.0), Action::Hover).y,
-            0.0
-        );
+        assert_eq!(next_velocity(Vec3::new(0.0, 0.0105, 0.0), Action::Hover).y, 0.0);
     }
 
     #[test]
     fn cut_motor_sinks_until_up() {
-        let mut uav = Uav {
-            position: Vec3::new(0.0, 3.0, 0.0),
-            velocity: Vec3::ZERO,
-            holding: None,
-            motor_off: true,
-        };
+        let mut uav = Uav { position: Vec3::new(0.0, 3.0, 0.0), velocity: Vec3::ZERO, holding: None, motor_off: true };
         advance(&mut uav, Action::Right);
         assert!(uav.velocity.y < 0.0 && uav.velocity.x == 0.0 && uav.motor_off);
         advance(&mut uav, Action::Up);

@@ -10,8 +10,7 @@ use crate::math::{Real, Vec3};
 use crate::params::{BIG_CARGO, BIG_PAD, SMALL_CARGO, SMALL_PAD};
 
 /// A cell of the city grid; `i` runs along x, `k` along z.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 pub struct Cell {
     /// Column, along x.
     pub i: u16,
@@ -29,9 +28,8 @@ impl Cell {
 }
 
 /// The two kinds of cargo.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 #[repr(u8)]
 pub enum CargoKind {
     /// A 0.5 m cube one UAV carries.
@@ -59,8 +57,7 @@ impl CargoKind {
 }
 
 /// Identifier of a spawned cargo, unique within an episode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 pub struct CargoId(pub u32);
 
 /// Who holds a cargo.
@@ -150,8 +147,7 @@ pub struct Hub {
 }
 
 /// Cargo counts of the episode, per kind.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CargoCounts {
     /// Small cargo spawned so far.
     pub spawned_small: u32,
@@ -209,19 +205,14 @@ impl World {
     /// delivered for both kinds, and every hold matches its cargo's carrier.
     pub fn cargo_conserved(&self) -> bool {
         let active = |k| self.cargo.iter().filter(|c| c.kind == k).count() as u32;
-        let counts_ok = self.counts.spawned_small
-            == active(CargoKind::Small) + self.counts.delivered_small
+        let counts_ok = self.counts.spawned_small == active(CargoKind::Small) + self.counts.delivered_small
             && self.counts.spawned_big == active(CargoKind::Big) + self.counts.delivered_big;
-        let holds_ok = self
-            .uavs
-            .iter()
-            .enumerate()
-            .all(|(u, uav)| match uav.holding {
-                None => self.cargo.iter().all(|c| !carried_by(c, u)),
-                Some(h) => self
-                    .cargo_index(h.cargo)
-                    .is_some_and(|i| self.cargo[i].kind == h.kind && carried_by(&self.cargo[i], u)),
-            });
+        let holds_ok = self.uavs.iter().enumerate().all(|(u, uav)| match uav.holding {
+            None => self.cargo.iter().all(|c| !carried_by(c, u)),
+            Some(h) => {
+                self.cargo_index(h.cargo).is_some_and(|i| self.cargo[i].kind == h.kind && carried_by(&self.cargo[i], u))
+            }
+        });
         let carriers_ok = self.cargo.iter().all(|c| match c.carrier {
             Carrier::Waiting => true,
             Carrier::One(a) => self.holds(a, c.id),
@@ -231,10 +222,7 @@ impl World {
     }
 
     fn holds(&self, uav: usize, id: CargoId) -> bool {
-        self.uavs
-            .get(uav)
-            .and_then(|u| u.holding)
-            .is_some_and(|h| h.cargo == id)
+        self.uavs.get(uav).and_then(|u| u.holding).is_some_and(|h| h.cargo == id)
     }
 }
 

@@ -18,24 +18,18 @@ fn config() -> impl Strategy<Value = EnvConfig> {
         proptest::option::of(0.0f32..3.0),
         any::<bool>(),
     )
-        .prop_map(
-            |(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff)| EnvConfig {
-                num_agents: agents,
-                map_size: map,
-                num_buildings: buildings.min(map * map - 3),
-                max_small: small,
-                max_big: big,
-                episode_len: len,
-                radar_slots: slots,
-                obs_scaling: if scaled {
-                    ObsScaling::Scaled
-                } else {
-                    ObsScaling::Raw
-                },
-                arena_margin: arena,
-                motor_cutoff: cutoff,
-            },
-        )
+        .prop_map(|(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff)| EnvConfig {
+            num_agents: agents,
+            map_size: map,
+            num_buildings: buildings.min(map * map - 3),
+            max_small: small,
+            max_big: big,
+            episode_len: len,
+            radar_slots: slots,
+            obs_scaling: if scaled { ObsScaling::Scaled } else { ObsScaling::Raw },
+            arena_margin: arena,
+            motor_cutoff: cutoff,
+        })
 }
 
 proptest! {
@@ -119,37 +113,21 @@ fn different_seeds_give_different_layouts() {
         });
         let env = env.unwrap();
         let w = env.world();
-        (
-            w.small_hub.cell,
-            w.big_hub.cell,
-            w.buildings.iter().map(|b| b.cell).collect::<Vec<_>>(),
-        )
+        (w.small_hub.cell, w.big_hub.cell, w.buildings.iter().map(|b| b.cell).collect::<Vec<_>>())
     };
     let distinct: std::collections::HashSet<_> = (0..20).map(layout).collect();
-    assert!(
-        distinct.len() >= 19,
-        "only {} distinct layouts in 20 seeds",
-        distinct.len()
-    );
+    assert!(distinct.len() >= 19, "only {} distinct layouts in 20 seeds", distinct.len());
     assert_ne!(trajectory(&cfg, 1, 10), trajectory(&cfg, 2, 10));
 }
 
 #[test]
 fn stepping_past_the_episode_end_is_an_error() {
-    let mut env = Env::new(EnvConfig {
-        num_agents: 1,
-        episode_len: 3,
-        ..EnvConfig::default()
-    })
-    .unwrap();
+    let mut env = Env::new(EnvConfig { num_agents: 1, episode_len: 3, ..EnvConfig::default() }).unwrap();
     for _ in 0..3 {
         env.step(&[Action::Up]).unwrap();
     }
     assert!(env.is_done());
-    assert_eq!(
-        env.step(&[Action::Up]).unwrap_err(),
-        fmaac_core::StepError::EpisodeOver { len: 3 }
-    );
+    assert_eq!(env.step(&[Action::Up]).unwrap_err(), fmaac_core::StepError::EpisodeOver { len: 3 });
     env.reset(1);
     assert!(env.step(&[Action::Up]).is_ok());
 }

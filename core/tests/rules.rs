@@ -11,11 +11,7 @@ use fmaac_core::{Action, CargoKind, Env, EnvConfig, Event, Obstacle};
 const H: Action = Action::Hover;
 
 fn env(agents: usize, buildings: usize) -> Env {
-    let cfg = EnvConfig {
-        num_agents: agents,
-        num_buildings: buildings,
-        ..EnvConfig::default()
-    };
+    let cfg = EnvConfig { num_agents: agents, num_buildings: buildings, ..EnvConfig::default() };
     let mut env = Env::new(cfg).expect("valid config");
     env.reset(3);
     env
@@ -31,12 +27,7 @@ fn place(env: &mut Env, u: usize, p: Vec3) {
 }
 
 fn cargo_pos(env: &Env, kind: CargoKind) -> Vec3 {
-    env.world()
-        .cargo
-        .iter()
-        .find(|c| c.kind == kind && c.carrier == Carrier::Waiting)
-        .expect("waiting cargo")
-        .position
+    env.world().cargo.iter().find(|c| c.kind == kind && c.carrier == Carrier::Waiting).expect("waiting cargo").position
 }
 
 fn step(env: &mut Env, actions: &[Action]) -> (Vec<f32>, Vec<Event>) {
@@ -57,32 +48,16 @@ fn small_cargo_pick_up_then_delivery_pays_20_and_20() {
     place(&mut env, 0, cube + Vec3::new(0.0, 0.25 + 0.42, 0.0));
     let (r, ev) = step(&mut env, &[H]);
     assert_eq!(r, [20.0], "pick-up reward, events {ev:?}");
-    assert!(
-        matches!(ev[..], [Event::SmallPickedUp { uav: 0, .. }]),
-        "{ev:?}"
-    );
-    assert_eq!(
-        env.world().counts.spawned_small,
-        2,
-        "a new small cargo spawns at the hub"
-    );
+    assert!(matches!(ev[..], [Event::SmallPickedUp { uav: 0, .. }]), "{ev:?}");
+    assert_eq!(env.world().counts.spawned_small, 2, "a new small cargo spawns at the hub");
     let held = env.world().uavs[0].holding.expect("holding");
-    let dest = env
-        .world()
-        .cargo
-        .iter()
-        .find(|c| c.id == held.cargo)
-        .unwrap()
-        .destination;
+    let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
 
     // Over the pad at 1.2 m: the cube hangs at max(0.3, 0.0) = 0.3 m.
     place(&mut env, 0, dest + Vec3::new(0.3, 1.2, 0.0));
     let (r, ev) = step(&mut env, &[H]);
     assert_eq!(r, [20.0], "delivery reward, events {ev:?}");
-    assert!(
-        matches!(ev[..], [Event::SmallDelivered { uav: 0, .. }]),
-        "{ev:?}"
-    );
+    assert!(matches!(ev[..], [Event::SmallDelivered { uav: 0, .. }]), "{ev:?}");
     let m = env.metrics();
     assert_eq!((m.small_delivered, m.big_delivered, m.score()), (1, 0, 1.0));
     assert!(env.world().uavs[0].holding.is_none() && env.world().cargo_conserved());
@@ -95,13 +70,7 @@ fn small_cargo_is_not_delivered_beside_the_pad_or_too_high() {
     place(&mut env, 0, cube + Vec3::new(0.0, 0.67, 0.0));
     step(&mut env, &[H]);
     let held = env.world().uavs[0].holding.unwrap();
-    let dest = env
-        .world()
-        .cargo
-        .iter()
-        .find(|c| c.id == held.cargo)
-        .unwrap()
-        .destination;
+    let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
     // 0.6 m is the horizontal reach (pad 0.35 + cube 0.25); 1.6 m is too high.
     for offset in [Vec3::new(0.62, 1.2, 0.0), Vec3::new(0.0, 1.7, 0.0)] {
         place(&mut env, 0, dest + offset);
@@ -117,35 +86,14 @@ fn pair_up(env: &mut Env) -> Vec3 {
     place(env, 0, cube + Vec3::new(0.0, 0.5 + 0.42, 0.0));
     let (r, ev) = step(env, &[H, H]);
     assert_eq!(r, [10.0, 0.0], "first holder, events {ev:?}");
-    assert!(
-        matches!(ev[..], [Event::BigFirstHolder { uav: 0, .. }]),
-        "{ev:?}"
-    );
-    assert_eq!(
-        env.world().counts.spawned_big,
-        1,
-        "no new big cargo before the pair forms"
-    );
+    assert!(matches!(ev[..], [Event::BigFirstHolder { uav: 0, .. }]), "{ev:?}");
+    assert_eq!(env.world().counts.spawned_big, 1, "no new big cargo before the pair forms");
 
     place(env, 1, cube + Vec3::new(0.5 + 0.42, 0.0, 0.0));
     let (r, ev) = step(env, &[H, H]);
     assert_eq!(r, [10.0, 20.0], "second holder, events {ev:?}");
-    assert!(
-        matches!(
-            ev[..],
-            [Event::BigPaired {
-                first: 0,
-                second: 1,
-                ..
-            }]
-        ),
-        "{ev:?}"
-    );
-    assert_eq!(
-        env.world().counts.spawned_big,
-        2,
-        "a new big cargo spawns at the hub"
-    );
+    assert!(matches!(ev[..], [Event::BigPaired { first: 0, second: 1, .. }]), "{ev:?}");
+    assert_eq!(env.world().counts.spawned_big, 2, "a new big cargo spawns at the hub");
     cube
 }
 
@@ -155,28 +103,12 @@ fn big_cargo_needs_two_and_pays_30_each() {
     pair_up(&mut env);
     let held = env.world().uavs[0].holding.unwrap();
     assert_eq!(env.world().uavs[1].holding, Some(held));
-    let dest = env
-        .world()
-        .cargo
-        .iter()
-        .find(|c| c.id == held.cargo)
-        .unwrap()
-        .destination;
+    let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
     place(&mut env, 0, dest + Vec3::new(-0.5, 1.5, 0.0));
     place(&mut env, 1, dest + Vec3::new(0.5, 1.5, 0.0));
     let (r, ev) = step(&mut env, &[H, H]);
     assert_eq!(r, [30.0, 30.0], "delivery, events {ev:?}");
-    assert!(
-        matches!(
-            ev[..],
-            [Event::BigDelivered {
-                first: 0,
-                second: 1,
-                ..
-            }]
-        ),
-        "{ev:?}"
-    );
+    assert!(matches!(ev[..], [Event::BigDelivered { first: 0, second: 1, .. }]), "{ev:?}");
     assert_eq!(env.metrics().score(), 1.5);
     assert!(env.world().cargo_conserved());
 }
@@ -191,10 +123,7 @@ fn lone_holder_straying_past_5_m_drops_it_for_minus_8() {
     // At 1 m (the carry height) so the floor does not move it.
     place(&mut env, 0, cube + Vec3::new(4.9, 0.5, 0.0));
     let (r, ev) = step(&mut env, &[H, H]);
-    assert!(
-        ev.is_empty() && r == [0.0, 0.0],
-        "4.9 m is still within the tether: {ev:?}"
-    );
+    assert!(ev.is_empty() && r == [0.0, 0.0], "4.9 m is still within the tether: {ev:?}");
     place(&mut env, 0, cube + Vec3::new(5.1, 0.5, 0.0));
     let (r, ev) = step(&mut env, &[H, H]);
     assert_eq!(r, [-8.0, 0.0], "{ev:?}");
@@ -211,39 +140,16 @@ fn separated_pair_drops_for_minus_15_each_and_the_cube_returns() {
     place(&mut env, 1, p0 + Vec3::new(5.5, 3.0, 0.0));
     let (r, ev) = step(&mut env, &[H, H]);
     assert_eq!(r, [-15.0, -15.0], "{ev:?}");
-    assert!(matches!(
-        ev[..],
-        [Event::PairDrop {
-            first: 0,
-            second: 1,
-            ..
-        }]
-    ));
-    let back: Vec<_> = env
-        .world()
-        .cargo
-        .iter()
-        .filter(|c| c.kind == CargoKind::Big)
-        .map(|c| c.position)
-        .collect();
-    assert_eq!(
-        back,
-        [rest, rest],
-        "the dropped cube is back on the hub beside the new one"
-    );
+    assert!(matches!(ev[..], [Event::PairDrop { first: 0, second: 1, .. }]));
+    let back: Vec<_> = env.world().cargo.iter().filter(|c| c.kind == CargoKind::Big).map(|c| c.position).collect();
+    assert_eq!(back, [rest, rest], "the dropped cube is back on the hub beside the new one");
     assert_eq!(env.metrics().drops, [1, 1]);
     assert!(env.world().cargo_conserved());
 }
 
 #[test]
 fn collision_costs_10_once_per_contact() {
-    let cfg = EnvConfig {
-        num_agents: 1,
-        num_buildings: 1,
-        max_small: 0,
-        max_big: 0,
-        ..EnvConfig::default()
-    };
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 1, max_small: 0, max_big: 0, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     let b: Building = env.world().buildings[0];
     let face = b.aabb.min.z;
@@ -256,31 +162,16 @@ fn collision_costs_10_once_per_contact() {
             charged.push((t, r[0], ev));
         }
     }
-    assert_eq!(
-        charged.len(),
-        1,
-        "pressing against the wall is one contact: {charged:?}"
-    );
+    assert_eq!(charged.len(), 1, "pressing against the wall is one contact: {charged:?}");
     assert_eq!(charged[0].1, -10.0);
-    assert_eq!(
-        charged[0].2,
-        [Event::Collision {
-            uav: 0,
-            with: Obstacle::Building(0)
-        }]
-    );
+    assert_eq!(charged[0].2, [Event::Collision { uav: 0, with: Obstacle::Building(0) }]);
     let p = env.world().uavs[0].position;
-    assert!(
-        (p.z - (face - 0.42)).abs() < 1e-5 && env.world().uavs[0].velocity.z == 0.0,
-        "{p}"
-    );
+    assert!((p.z - (face - 0.42)).abs() < 1e-5 && env.world().uavs[0].velocity.z == 0.0, "{p}");
     // Back off and hit it again: a second contact.
     for _ in 0..20 {
         step(&mut env, &[Action::Backward]);
     }
-    let hits = (0..60)
-        .filter(|_| !step(&mut env, &[Action::Forward]).1.is_empty())
-        .count();
+    let hits = (0..60).filter(|_| !step(&mut env, &[Action::Forward]).1.is_empty()).count();
     assert_eq!(hits, 1);
     assert_eq!(env.metrics().collisions, 2);
 }
@@ -294,24 +185,12 @@ fn uav_uav_contact_charges_both() {
     // then 0.773 m, under the 0.84 m of two radii on the third step.
     for t in 0..2 {
         let (r, ev) = step(&mut env, &[Action::Right, Action::Left]);
-        assert!(
-            ev.is_empty() && r.iter().all(|&x| x > -1.0),
-            "step {t}: {ev:?}"
-        );
+        assert!(ev.is_empty() && r.iter().all(|&x| x > -1.0), "step {t}: {ev:?}");
     }
     let (r, ev) = step(&mut env, &[Action::Right, Action::Left]);
     assert_eq!(
         ev,
-        [
-            Event::Collision {
-                uav: 0,
-                with: Obstacle::Uav(1)
-            },
-            Event::Collision {
-                uav: 1,
-                with: Obstacle::Uav(0)
-            }
-        ]
+        [Event::Collision { uav: 0, with: Obstacle::Uav(1) }, Event::Collision { uav: 1, with: Obstacle::Uav(0) }]
     );
     assert!(r.iter().all(|&x| (x + 10.0).abs() < 1.0), "{r:?}");
     assert!(distance(env.world().uavs[0].position, env.world().uavs[1].position) >= 0.84 - 1e-5);
@@ -320,13 +199,7 @@ fn uav_uav_contact_charges_both() {
 
 #[test]
 fn ray_cast_reads_a_building_at_a_known_distance() {
-    let cfg = EnvConfig {
-        num_agents: 1,
-        num_buildings: 1,
-        max_small: 0,
-        max_big: 0,
-        ..EnvConfig::default()
-    };
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 1, max_small: 0, max_big: 0, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     let c = env.world().buildings[0].aabb.center();
     // 2 m in front (-z side) of the building's centre: its face is 1.5 m away.
@@ -352,12 +225,7 @@ fn ray_cast_reads_a_building_at_a_known_distance() {
 
 #[test]
 fn driving_reward_is_half_the_approach() {
-    let cfg = EnvConfig {
-        num_agents: 1,
-        num_buildings: 0,
-        max_big: 0,
-        ..EnvConfig::default()
-    };
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 0, max_big: 0, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     let cube = cargo_pos(&env, CargoKind::Small);
     place(&mut env, 0, cube + Vec3::new(3.0, 2.75, 0.0));
@@ -365,21 +233,13 @@ fn driving_reward_is_half_the_approach() {
     let (r, _) = step(&mut env, &[Action::Left]);
     let d0 = (3.0f32 * 3.0 + 2.75 * 2.75).sqrt();
     let d1 = (2.958f32 * 2.958 + 2.75 * 2.75).sqrt();
-    assert!(
-        (r[0] - 0.5 * (d0 - d1)).abs() < 1e-5,
-        "{} vs {}",
-        r[0],
-        0.5 * (d0 - d1)
-    );
+    assert!((r[0] - 0.5 * (d0 - d1)).abs() < 1e-5, "{} vs {}", r[0], 0.5 * (d0 - d1));
     // Moving away pays the same, negative.
     let p = env.world().uavs[0].position;
     let (r, _) = step(&mut env, &[Action::Hover]);
     let p1 = env.world().uavs[0].position;
     let expect = 0.5 * (distance(p, cube) - distance(p1, cube));
-    assert!(
-        (r[0] - expect).abs() < 1e-6 && r[0] > 0.0,
-        "still drifting toward it"
-    );
+    assert!((r[0] - expect).abs() < 1e-6 && r[0] > 0.0, "still drifting toward it");
 }
 
 #[test]
@@ -390,62 +250,34 @@ fn observation_sizes_for_2_5_and_8_uavs() {
         assert_eq!(e.observations().len(), agents * len);
         let [(n0, ray), (n1, ins), (n2, radar)] = e.layout().sensors();
         assert_eq!((n0, n1, n2), ("raycast", "ins", "radar"));
-        assert_eq!(
-            (ray.len, ins.len, radar.len),
-            (27, 9, 7 * (agents - 1) + 20)
-        );
+        assert_eq!((ray.len, ins.len, radar.len), (27, 9, 7 * (agents - 1) + 20));
     }
 }
 
 #[test]
 fn radar_lists_other_uavs_nearest_first_and_pads_empty_slots() {
-    let cfg = EnvConfig {
-        num_agents: 3,
-        radar_slots: Some(4),
-        ..EnvConfig::default()
-    };
+    let cfg = EnvConfig { num_agents: 3, radar_slots: Some(4), ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     place(&mut env, 0, Vec3::new(0.0, 5.0, 0.0));
     place(&mut env, 1, Vec3::new(3.0, 5.0, 0.0));
     place(&mut env, 2, Vec3::new(0.0, 5.0, -1.5));
     let l = *env.layout();
     let radar = &env.observation(0).unwrap()[l.radar.range()];
-    assert_eq!(
-        &radar[0..7],
-        &[0.0, 5.0, -1.5, 1.5, 1.0, 0.0, 0.0],
-        "nearest: UAV 2"
-    );
-    assert_eq!(
-        &radar[7..14],
-        &[3.0, 5.0, 0.0, 3.0, 1.0, 0.0, 0.0],
-        "then UAV 1"
-    );
+    assert_eq!(&radar[0..7], &[0.0, 5.0, -1.5, 1.5, 1.0, 0.0, 0.0], "nearest: UAV 2");
+    assert_eq!(&radar[7..14], &[3.0, 5.0, 0.0, 3.0, 1.0, 0.0, 0.0], "then UAV 1");
     assert!(radar[14..28].iter().all(|&x| x == 0.0), "two empty slots");
     let hubs = &radar[28..34];
     let w = env.world();
     assert_eq!(
         hubs,
-        &[
-            w.big_hub.position.x,
-            0.0,
-            w.big_hub.position.z,
-            w.small_hub.position.x,
-            0.0,
-            w.small_hub.position.z
-        ]
+        &[w.big_hub.position.x, 0.0, w.big_hub.position.z, w.small_hub.position.x, 0.0, w.small_hub.position.z]
     );
-    assert!(
-        radar[radar.len() - 4..].iter().all(|&x| x == 0.0),
-        "holding nothing: no destination"
-    );
+    assert!(radar[radar.len() - 4..].iter().all(|&x| x == 0.0), "holding nothing: no destination");
 }
 
 #[test]
 fn scaled_observations_divide_by_half_map_and_top_speed() {
-    let cfg = EnvConfig {
-        obs_scaling: fmaac_core::ObsScaling::Scaled,
-        ..EnvConfig::default()
-    };
+    let cfg = EnvConfig { obs_scaling: fmaac_core::ObsScaling::Scaled, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     place(&mut env, 0, Vec3::new(3.25, 6.5, -6.5));
     env.world_mut_for_tests().uavs[0].velocity = Vec3::new(7.0, 0.0, -3.5);

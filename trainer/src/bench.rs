@@ -41,14 +41,7 @@ pub fn env(cfg: &EnvConfig, steps: u64) -> Result<EnvBench> {
                 episode += 1;
                 env.reset(episode);
             }
-            policy.act(
-                env.observations(),
-                &layout,
-                ActMode::Sample,
-                &mut rng,
-                &mut probs,
-                &mut actions,
-            );
+            policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
             let s = env.step(&actions)?;
             checksum += s.rewards[0] as f64 + s.observations[s.observations.len() - 1] as f64;
         }
@@ -67,5 +60,127 @@ pub fn env(cfg: &EnvConfig, steps: u64) -> Result<EnvBench> {
         env_steps_per_sec: per_sec,
         uav_steps_per_sec: per_sec * n as f64,
         micros_per_step: 1e6 / per_sec,
+    })
+}
+
+/// Result of `trainer bench actor`.
+#[derive(Clone, Debug, Serialize)]
+pub struct ActorBench {
+    /// `fusion` or `maac`.
+    pub arch: String,
+    /// Agents (one actor each) per forward pass.
+    pub agents: usize,
+    /// Multiply-adds of one actor's forward pass.
+    pub macs_per_actor: usize,
+    /// Forward passes timed.
+    pub iterations: u64,
+    /// Microseconds for all agents' action probabilities (the core kernel),
+    /// median of the timed rounds.
+    pub micros_per_forward: f64,
+    /// Microseconds for the same with the textbook triple loop, measured in
+    /// the same run.
+    pub baseline_micros_per_forward: f64,
+    /// `baseline / kernel`.
+    pub speedup_vs_baseline: f64,
+}
+
+/// Textbook inference: each output a dot product down a weight column.
+fn naive_logits(actor: &fmaac_core::nn::Actor, obs: &[f32], out: &mut [f32]) {
+    use fmaac_core::nn::{Activation, ActorArch, Linear};
+    fn dense(l: &Linear, x: &[f32], act: Option<Activation>) -> Vec<f32> {
+        let mut y: Vec<f32> = (0..l.out_dim)
+            .map(|o| (0..l.in_dim).fold(l.bias[o], |acc, i| acc + x[i] * l.weight[i * l.out_dim + o]))
+            .collect();
+        if let Some(a) = act {
+            a.apply(&mut y);
+        }
+        y
+    }
+    let ls = actor.layers();
+    let y = match actor.arch() {
+        ActorArch::Mlp { activation, .. } => {
+            let mut h = obs.to_vec();
+            for l in &ls[..ls.len() - 1] {
+                h = dense(l, &h, Some(*activation));
+            }
+            dense(&ls[ls.len() - 1], &h, None)
+        }
+        ActorArch::Fusion { activation, .. } => {
+            let layout = actor.layout();
+            let mut cat = dense(&ls[0], &obs[layout.raycast.range()], None);
+            cat.extend(dense(&ls[1], &obs[layout.ins.range()], None));
+            cat.extend(dense(&ls[2], &obs[layout.radar.range()], None));
+            activation.apply(&mut cat);
+            let h = dense(&ls[3], &cat, Some(*activation));
+            dense(&ls[4], &h, None)
+        }
+    };
+    out[..7].copy_from_slice(&y);
+}
+
+/// Times the action probabilities of `agents` actors of `arch` (random
+/// weights, paper shapes) on observations from a real episode, against the
+/// textbook loop in the same run.
+pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterations: u64) -> Result<ActorBench> {
+    use fmaac_core::NeuralPolicy;
+    let cfg = EnvConfig { num_agents: agents, ..EnvConfig::default() };
+    let mut env = Env::new(cfg)?;
+    let layout = *env.layout();
+    let mut rng = EnvRng::new(3);
+    let actors =
+        crate::init::random_policy(arch.clone(), name, EnvConfig { num_agents: agents, ..EnvConfig::default() }, 3)?
+            .actors;
+    // A pool of real observations, so zero-skipping sees realistic inputs.
+    let mut pool = Vec::new();
+    let mut actions = vec![Action::Hover; agents];
+    for t in 0..64 {
+        for a in actions.iter_mut() {
+            *a = Action::ALL[rng.below(7)];
+        }
+        env.step(&actions)?;
+        if t % 4 == 0 {
+            pool.push(env.observations().to_vec());
+        }
+    }
+    let mut policy = NeuralPolicy::new(actors.clone());
+    let mut probs = vec![0.0; agents * Action::COUNT];
+    let mut sink = 0.0f32;
+    // Rounds alternate kernel and baseline so both see the same machine
+    // state; each reports its median round.
+    const ROUNDS: u64 = 9;
+    let per_round = (iterations / ROUNDS).max(1);
+    let mut round = |f: &mut dyn FnMut(&[f32], &mut [f32])| {
+        let start = Instant::now();
+        for i in 0..per_round {
+            let obs = &pool[i as usize % pool.len()];
+            f(obs, &mut probs);
+            sink += probs[0];
+        }
+        start.elapsed().as_secs_f64() * 1e6 / per_round as f64
+    };
+    let (mut kernel, mut baseline) = (Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        kernel.push(round(&mut |obs, p| policy.probabilities(obs, &layout, p)));
+        baseline.push(round(&mut |obs, p| {
+            for (u, (row, out)) in obs.chunks_exact(layout.len()).zip(p.chunks_exact_mut(7)).enumerate() {
+                naive_logits(&actors[u], row, out);
+                fmaac_core::policy::softmax(out);
+            }
+        }));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (kernel, baseline) = (median(&mut kernel), median(&mut baseline));
+    std::hint::black_box(sink);
+    Ok(ActorBench {
+        arch: name.into(),
+        agents,
+        macs_per_actor: arch.macs(&layout),
+        iterations: per_round * ROUNDS,
+        micros_per_forward: kernel,
+        baseline_micros_per_forward: baseline,
+        speedup_vs_baseline: baseline / kernel,
     })
 }

@@ -62,14 +62,9 @@ impl EnvArgs {
 
 /// Reads an `EnvConfig` from a JSON file, naming the file in every error.
 pub fn load_config(path: &std::path::Path) -> Result<EnvConfig> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read config file {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| {
-        format!(
-            "config file {} is not a valid environment config",
-            path.display()
-        )
-    })
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config file {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("config file {} is not a valid environment config", path.display()))
 }
 
 #[cfg(test)]
@@ -82,34 +77,18 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let file = dir.join("env.json");
         std::fs::write(&file, r#"{"num_agents": 3, "obs_scaling": "scaled"}"#).unwrap();
-        let args = EnvArgs {
-            config: Some(file.clone()),
-            buildings: Some(5),
-            ..EnvArgs::default()
-        };
+        let args = EnvArgs { config: Some(file.clone()), buildings: Some(5), ..EnvArgs::default() };
         let cfg = args.resolve(Some(300)).unwrap();
-        assert_eq!(
-            (cfg.num_agents, cfg.num_buildings, cfg.episode_len),
-            (3, 5, 300)
-        );
+        assert_eq!((cfg.num_agents, cfg.num_buildings, cfg.episode_len), (3, 5, 300));
         assert_eq!(cfg.obs_scaling, fmaac_core::ObsScaling::Scaled);
 
         std::fs::write(&file, r#"{"num_agent": 3}"#).unwrap();
         let err = format!("{:#}", args.resolve(None).unwrap_err());
-        assert!(
-            err.contains("env.json") && err.contains("unknown field"),
-            "{err}"
-        );
+        assert!(err.contains("env.json") && err.contains("unknown field"), "{err}");
 
-        let bad = EnvArgs {
-            agents: Some(0),
-            ..EnvArgs::default()
-        };
+        let bad = EnvArgs { agents: Some(0), ..EnvArgs::default() };
         let err = format!("{:#}", bad.resolve(None).unwrap_err());
-        assert!(
-            err.contains("num_agents must be between 1 and 64, got 0"),
-            "{err}"
-        );
+        assert!(err.contains("num_agents must be between 1 and 64, got 0"), "{err}");
         std::fs::remove_dir_all(dir).ok();
     }
 }

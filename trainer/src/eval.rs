@@ -1,23 +1,28 @@
 //! `trainer eval`: play whole episodes with a policy and summarise them.
 
+use std::path::PathBuf;
 use std::str::FromStr;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use fmaac_core::sensors::Scale;
-use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, Policy, RandomPolicy};
+use fmaac_core::{
+    ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile, RandomPolicy,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::stats::Summary;
 
-/// Which policy to evaluate.
+/// Which policy to evaluate, as named on the command line.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum PolicySpec {
     /// Uniformly random actions.
     Random,
     /// The scripted planner.
     Heuristic,
+    /// A policy file.
+    File(PathBuf),
 }
 
 impl FromStr for PolicySpec {
@@ -26,16 +31,56 @@ impl FromStr for PolicySpec {
         match s {
             "random" => Ok(Self::Random),
             "heuristic" => Ok(Self::Heuristic),
-            other => bail!("unknown policy {other:?}: expected \"random\" or \"heuristic\""),
+            "" => bail!("empty policy: expected \"random\", \"heuristic\" or a policy file path"),
+            path => Ok(Self::File(PathBuf::from(path))),
         }
     }
 }
 
+/// A policy ready to build per episode.
+#[derive(Clone, Debug)]
+pub enum LoadedPolicy {
+    /// Uniformly random actions.
+    Random,
+    /// The scripted planner.
+    Heuristic,
+    /// Trained actors, with the name of their file.
+    Neural(String, Box<PolicyFile>),
+}
+
 impl PolicySpec {
-    fn name(&self) -> &'static str {
+    /// Loads the policy (reading and validating a file).
+    pub fn load(&self) -> Result<LoadedPolicy> {
+        Ok(match self {
+            Self::Random => LoadedPolicy::Random,
+            Self::Heuristic => LoadedPolicy::Heuristic,
+            Self::File(path) => {
+                LoadedPolicy::Neural(path.display().to_string(), Box::new(crate::io::read_policy(path)?))
+            }
+        })
+    }
+}
+
+impl LoadedPolicy {
+    fn name(&self) -> String {
         match self {
-            Self::Random => "random",
-            Self::Heuristic => "heuristic",
+            Self::Random => "random".into(),
+            Self::Heuristic => "heuristic".into(),
+            Self::Neural(path, _) => path.clone(),
+        }
+    }
+
+    /// The environment this policy can drive: a file's actors need their
+    /// RADAR slot count and observation scaling, whatever the team size.
+    pub fn adapt(&self, cfg: EnvConfig) -> Result<EnvConfig> {
+        match self {
+            Self::Neural(path, file) => {
+                let adapted = file.adapt_env(cfg);
+                adapted.validate().with_context(|| format!("environment for policy {path}"))?;
+                file.check_env(&adapted).with_context(|| format!("policy {path}"))?;
+                Ok(adapted)
+            }
+            _ => Ok(cfg),
         }
     }
 
@@ -43,6 +88,7 @@ impl PolicySpec {
         match self {
             Self::Random => Box::new(RandomPolicy),
             Self::Heuristic => Box::new(HeuristicPolicy::new(Scale::for_config(cfg))),
+            Self::Neural(_, file) => Box::new(NeuralPolicy::new(file.actors.clone())),
         }
     }
 }
@@ -69,12 +115,7 @@ pub struct EpisodeResult {
 }
 
 /// Plays one episode of `cfg.episode_len` steps from `seed`.
-pub fn run_episode(
-    cfg: &EnvConfig,
-    policy: &mut dyn Policy,
-    mode: ActMode,
-    seed: u64,
-) -> Result<EpisodeResult> {
+pub fn run_episode(cfg: &EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64) -> Result<EpisodeResult> {
     let mut env = Env::new(cfg.clone())?;
     env.reset(seed);
     let n = cfg.num_agents;
@@ -83,14 +124,7 @@ pub fn run_episode(
     let mut probs = vec![0.0; n * Action::COUNT];
     let layout = *env.layout();
     while !env.is_done() {
-        policy.act(
-            env.observations(),
-            &layout,
-            mode,
-            &mut rng,
-            &mut probs,
-            &mut actions,
-        );
+        policy.act(env.observations(), &layout, mode, &mut rng, &mut probs, &mut actions);
         env.step(&actions)?;
     }
     let m = env.metrics();
@@ -162,23 +196,17 @@ pub struct EvalReport {
 /// in parallel, with a progress bar on stderr.
 pub fn evaluate(
     cfg: &EnvConfig,
-    spec: &PolicySpec,
+    spec: &LoadedPolicy,
     mode: ActMode,
     episodes: usize,
     seed: u64,
     quiet: bool,
 ) -> Result<EvalReport> {
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(episodes as u64)
-    };
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(episodes as u64) };
     bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, eta {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
     );
     bar.set_prefix(format!("eval {}", spec.name()));
     let results: Result<Vec<_>> = (0..episodes as u64)
@@ -192,8 +220,7 @@ pub fn evaluate(
         .collect();
     bar.finish_and_clear();
     let per_episode = results?;
-    let col =
-        |f: fn(&EpisodeResult) -> f64| Summary::of(&per_episode.iter().map(f).collect::<Vec<_>>());
+    let col = |f: fn(&EpisodeResult) -> f64| Summary::of(&per_episode.iter().map(f).collect::<Vec<_>>());
     let summary = MetricSummaries {
         score: col(|e| e.score),
         small: col(|e| e.small as f64),
@@ -204,7 +231,7 @@ pub fn evaluate(
         mean_return: col(|e| e.mean_return),
     };
     Ok(EvalReport {
-        policy: spec.name().to_string(),
+        policy: spec.name(),
         mode: match mode {
             ActMode::Greedy => "greedy",
             ActMode::Sample => "sample",
@@ -237,10 +264,7 @@ impl EvalReport {
             self.seed,
             self.seed.wrapping_add(self.episodes as u64)
         );
-        s += &format!(
-            "{:<18}{:>10}{:>10}{:>10}{:>10}{:>10}\n",
-            "metric", "mean", "std", "min", "median", "max"
-        );
+        s += &format!("{:<18}{:>10}{:>10}{:>10}{:>10}{:>10}\n", "metric", "mean", "std", "min", "median", "max");
         let rows: [(&str, &Summary); 7] = [
             ("score", &self.summary.score),
             ("small delivered", &self.summary.small),
@@ -251,10 +275,8 @@ impl EvalReport {
             ("mean return", &self.summary.mean_return),
         ];
         for (name, m) in rows {
-            s += &format!(
-                "{name:<18}{:>10.2}{:>10.2}{:>10.2}{:>10.2}{:>10.2}\n",
-                m.mean, m.std, m.min, m.median, m.max
-            );
+            s +=
+                &format!("{name:<18}{:>10.2}{:>10.2}{:>10.2}{:>10.2}{:>10.2}\n", m.mean, m.std, m.min, m.median, m.max);
         }
         s
     }
@@ -266,30 +288,21 @@ mod tests {
 
     #[test]
     fn evaluation_is_deterministic_and_counts_what_happened() {
-        let cfg = EnvConfig {
-            episode_len: 200,
-            ..EnvConfig::default()
-        };
-        let a = evaluate(&cfg, &PolicySpec::Random, ActMode::Greedy, 3, 5, true).unwrap();
-        let b = evaluate(&cfg, &PolicySpec::Random, ActMode::Greedy, 3, 5, true).unwrap();
+        let cfg = EnvConfig { episode_len: 200, ..EnvConfig::default() };
+        let a = evaluate(&cfg, &LoadedPolicy::Random, ActMode::Greedy, 3, 5, true).unwrap();
+        let b = evaluate(&cfg, &LoadedPolicy::Random, ActMode::Greedy, 3, 5, true).unwrap();
         assert_eq!(a.per_episode, b.per_episode);
-        assert_eq!(
-            a.per_episode.iter().map(|e| e.seed).collect::<Vec<_>>(),
-            [5, 6, 7]
-        );
+        assert_eq!(a.per_episode.iter().map(|e| e.seed).collect::<Vec<_>>(), [5, 6, 7]);
         // Random UAVs always move: a 200-step episode flies some metres.
         assert!(a.movement_mean > 1.0, "{}", a.movement_mean);
         let json = serde_json::to_value(&a).unwrap();
-        for key in [
-            "score_mean",
-            "small_mean",
-            "big_mean",
-            "movement_mean",
-            "collisions_mean",
-            "score_per_1000m_mean",
-        ] {
+        for key in ["score_mean", "small_mean", "big_mean", "movement_mean", "collisions_mean", "score_per_1000m_mean"]
+        {
             assert!(json[key].is_number(), "{key}");
         }
-        assert!("nope".parse::<PolicySpec>().is_err());
+        assert!("".parse::<PolicySpec>().is_err());
+        let missing: PolicySpec = "no/such/file.safetensors".parse().unwrap();
+        let err = format!("{:#}", missing.load().unwrap_err());
+        assert!(err.contains("no/such/file.safetensors"), "{err}");
     }
 }

@@ -25,23 +25,12 @@ impl Summary {
     /// Summarises `values`; all zeros for an empty sample.
     pub fn of(values: &[f64]) -> Self {
         if values.is_empty() {
-            return Self {
-                mean: 0.0,
-                std: 0.0,
-                min: 0.0,
-                q1: 0.0,
-                median: 0.0,
-                q3: 0.0,
-                max: 0.0,
-            };
+            return Self { mean: 0.0, std: 0.0, min: 0.0, q1: 0.0, median: 0.0, q3: 0.0, max: 0.0 };
         }
         let n = values.len() as f64;
         let mean = values.iter().sum::<f64>() / n;
-        let var = if values.len() > 1 {
-            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
-        } else {
-            0.0
-        };
+        let var =
+            if values.len() > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
         let q = |p: f64| {
@@ -68,10 +57,7 @@ mod tests {
     #[test]
     fn hand_computed_summary() {
         let s = Summary::of(&[4.0, 1.0, 3.0, 2.0, 5.0]);
-        assert_eq!(
-            (s.mean, s.min, s.q1, s.median, s.q3, s.max),
-            (3.0, 1.0, 2.0, 3.0, 4.0, 5.0)
-        );
+        assert_eq!((s.mean, s.min, s.q1, s.median, s.q3, s.max), (3.0, 1.0, 2.0, 3.0, 4.0, 5.0));
         assert!((s.std - 2.5f64.sqrt()).abs() < 1e-12);
         let one = Summary::of(&[7.0]);
         assert_eq!((one.mean, one.std, one.q1, one.q3), (7.0, 0.0, 7.0, 7.0));

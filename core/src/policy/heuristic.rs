@@ -156,7 +156,8 @@ fn in_column(p: Vec3, cube: Vec3) -> bool {
 /// takes the next cube), the lone one is the one waiting in the column over
 /// the waiting cube, nearest to it.
 fn is_lone(holders: &[Vec3], b: usize, cube: Option<Vec3>) -> bool {
-    let close = |i: usize| holders.iter().enumerate().filter(|&(j, o)| j != i && o.distance(holders[i]) < BIG_TETHER).count();
+    let close =
+        |i: usize| holders.iter().enumerate().filter(|&(j, o)| j != i && o.distance(holders[i]) < BIG_TETHER).count();
     match close(b) {
         0 => true,
         1 => false,
@@ -437,7 +438,9 @@ fn low_route(v: &ObsView, pad: Vec3) -> Option<Vec3> {
         let start = xz(me);
         let through_hub = hubs.iter().any(|h| {
             let t = (*h - start).dot(end - start) / (end - start).length_squared().max(1e-6);
-            (0.0..=1.0).contains(&t) && (start + (end - start) * t).distance(*h) < OCCUPIED && h.distance(start) > OCCUPIED
+            (0.0..=1.0).contains(&t)
+                && (start + (end - start) * t).distance(*h) < OCCUPIED
+                && h.distance(start) > OCCUPIED
         });
         needed(delta, ray) && clear && !through_hub
     };
@@ -534,7 +537,9 @@ impl Policy for HeuristicPolicy {
             // The bottom UAV of a pair waits when its partner lags behind;
             // the top one climbs over its partner before closing in.
             let hold = match t {
-                Task::CarryBig { top: false, partner, .. } => horizontal_distance(partner, self.view.position) > PAIR_LAG,
+                Task::CarryBig { top: false, partner, .. } => {
+                    horizontal_distance(partner, self.view.position) > PAIR_LAG
+                }
                 Task::CarryBig { top: true, partner, .. } => self.view.position.y < partner.y + 0.9,
                 _ => false,
             };

@@ -5,9 +5,11 @@
 //! into actions, greedily or by sampling with the caller's RNG.
 
 mod heuristic;
+mod neural;
 mod random;
 
 pub use heuristic::HeuristicPolicy;
+pub use neural::{NeuralPolicy, softmax};
 pub use random::RandomPolicy;
 
 use crate::action::Action;

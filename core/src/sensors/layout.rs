@@ -13,8 +13,7 @@ pub const RADAR_SLOT_LEN: usize = 7;
 pub const RADAR_FIXED_LEN: usize = 20;
 
 /// A contiguous slice of the observation vector.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Span {
     /// First index.
     pub start: usize,
@@ -39,8 +38,7 @@ impl Span {
 /// assert_eq!(layout.len(), 84);
 /// assert_eq!(layout.radar.range(), 36..84);
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ObsLayout {
     /// Ray-cast slice.
     pub raycast: Span,
@@ -55,24 +53,10 @@ pub struct ObsLayout {
 impl ObsLayout {
     /// The layout with `radar_slots` slots for other UAVs.
     pub fn new(radar_slots: usize) -> Self {
-        let raycast = Span {
-            start: 0,
-            len: RAYCAST_LEN,
-        };
-        let ins = Span {
-            start: RAYCAST_LEN,
-            len: INS_LEN,
-        };
-        let radar = Span {
-            start: RAYCAST_LEN + INS_LEN,
-            len: RADAR_SLOT_LEN * radar_slots + RADAR_FIXED_LEN,
-        };
-        Self {
-            raycast,
-            ins,
-            radar,
-            radar_slots,
-        }
+        let raycast = Span { start: 0, len: RAYCAST_LEN };
+        let ins = Span { start: RAYCAST_LEN, len: INS_LEN };
+        let radar = Span { start: RAYCAST_LEN + INS_LEN, len: RADAR_SLOT_LEN * radar_slots + RADAR_FIXED_LEN };
+        Self { raycast, ins, radar, radar_slots }
     }
 
     /// Floats per observation.
@@ -87,10 +71,6 @@ impl ObsLayout {
 
     /// The sensors by name, in vector order.
     pub fn sensors(&self) -> [(&'static str, Span); 3] {
-        [
-            ("raycast", self.raycast),
-            ("ins", self.ins),
-            ("radar", self.radar),
-        ]
+        [("raycast", self.raycast), ("ins", self.ins), ("radar", self.radar)]
     }
 }

@@ -31,18 +31,10 @@ impl Scale {
     /// The divisors a config asks for.
     pub fn for_config(cfg: &EnvConfig) -> Self {
         match cfg.obs_scaling {
-            ObsScaling::Raw => Self {
-                position: 1.0,
-                velocity: 1.0,
-                distance: 1.0,
-            },
+            ObsScaling::Raw => Self { position: 1.0, velocity: 1.0, distance: 1.0 },
             ObsScaling::Scaled => {
                 let side = cfg.map_size as Real;
-                Self {
-                    position: side * 0.5,
-                    velocity: crate::params::TOP_SPEED,
-                    distance: side * SQRT_2,
-                }
+                Self { position: side * 0.5, velocity: crate::params::TOP_SPEED, distance: side * SQRT_2 }
             }
         }
     }
@@ -74,12 +66,5 @@ pub fn observe(
 ) {
     raycast::write(world, u, &mut out[layout.raycast.range()]);
     ins::write(world, u, scale, &mut out[layout.ins.range()]);
-    radar::write(
-        world,
-        layout.radar_slots,
-        u,
-        scale,
-        &mut out[layout.radar.range()],
-        &mut scratch.neighbours,
-    );
+    radar::write(world, layout.radar_slots, u, scale, &mut out[layout.radar.range()], &mut scratch.neighbours);
 }

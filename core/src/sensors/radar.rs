@@ -38,14 +38,8 @@ pub fn write(
     out.fill(0.0);
     let me = world.uavs[u].position;
     neighbours.clear();
-    neighbours.extend(
-        world
-            .uavs
-            .iter()
-            .enumerate()
-            .filter(|&(j, _)| j != u)
-            .map(|(j, o)| (distance(me, o.position), j)),
-    );
+    neighbours
+        .extend(world.uavs.iter().enumerate().filter(|&(j, _)| j != u).map(|(j, o)| (distance(me, o.position), j)));
     neighbours.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut at = 0;
     for slot in 0..slots {
@@ -62,14 +56,7 @@ pub fn write(
     let (big_hub, small_hub) = (world.big_hub.position, world.small_hub.position);
     put(out, &mut at, &point(big_hub, scale));
     put(out, &mut at, &point(small_hub, scale));
-    put(
-        out,
-        &mut at,
-        &[
-            distance(me, big_hub) / scale.distance,
-            distance(me, small_hub) / scale.distance,
-        ],
-    );
+    put(out, &mut at, &[distance(me, big_hub) / scale.distance, distance(me, small_hub) / scale.distance]);
 
     let nearest = |kind| {
         world
@@ -88,15 +75,9 @@ pub fn write(
         }
     }
     for found in [big, small] {
-        put(
-            out,
-            &mut at,
-            &[found.map_or(0.0, |(d, _)| d / scale.distance)],
-        );
+        put(out, &mut at, &[found.map_or(0.0, |(d, _)| d / scale.distance)]);
     }
-    let held = world.uavs[u]
-        .holding
-        .and_then(|h| world.cargo_index(h.cargo));
+    let held = world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo));
     if let Some(i) = held {
         let dest = world.cargo[i].destination;
         put(out, &mut at, &point(dest, scale));

@@ -43,11 +43,7 @@ fn footprint_distance_squared(p: Vec3, b: &Aabb) -> Real {
 
 /// Calls `visit` with every obstacle UAV `u`'s rays could reach, as a
 /// closure that casts one direction against it.
-fn for_each_candidate(
-    world: &World,
-    u: usize,
-    mut visit: impl FnMut(RayHit, &dyn Fn(Vec3) -> Option<Real>),
-) {
+fn for_each_candidate(world: &World, u: usize, mut visit: impl FnMut(RayHit, &dyn Fn(Vec3) -> Option<Real>)) {
     let o = world.uavs[u].position;
     let reach = RAY_LENGTH + RAY_RADIUS;
     let boxes = world
@@ -65,13 +61,8 @@ fn for_each_candidate(
     for (j, other) in world.uavs.iter().enumerate() {
         let c = other.position;
         let (dx, dz) = (c.x - o.x, c.z - o.z);
-        if j != u
-            && (c.y - o.y).abs() < RAY_RADIUS + UAV_RADIUS
-            && dx * dx + dz * dz <= sphere_reach * sphere_reach
-        {
-            visit(RayHit::Other, &|d| {
-                sphere_cast_sphere(o, d, RAY_RADIUS, RAY_LENGTH, c, UAV_RADIUS)
-            });
+        if j != u && (c.y - o.y).abs() < RAY_RADIUS + UAV_RADIUS && dx * dx + dz * dz <= sphere_reach * sphere_reach {
+            visit(RayHit::Other, &|d| sphere_cast_sphere(o, d, RAY_RADIUS, RAY_LENGTH, c, UAV_RADIUS));
         }
     }
 }
@@ -121,10 +112,7 @@ mod tests {
     fn directions_match_the_angles() {
         for (d, a) in RAY_DIRECTIONS.iter().zip(RAY_ANGLES_DEG) {
             let rad = a.to_radians();
-            assert!(
-                (d.x - libm::cosf(rad)).abs() < 1e-6 && (d.z - libm::sinf(rad)).abs() < 1e-6,
-                "{a}"
-            );
+            assert!((d.x - libm::cosf(rad)).abs() < 1e-6 && (d.z - libm::sinf(rad)).abs() < 1e-6, "{a}");
         }
     }
 }

@@ -1,0 +1,51 @@
+//! The scripted planner solves the task: a regression guard on its Score.
+
+#![allow(clippy::unwrap_used)]
+
+use fmaac_core::sensors::Scale;
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, Policy, RandomPolicy};
+
+fn score(cfg: &EnvConfig, policy: &mut dyn Policy, seed: u64) -> (f32, u32) {
+    let mut env = Env::new(cfg.clone()).unwrap();
+    env.reset(seed);
+    let layout = *env.layout();
+    let n = cfg.num_agents;
+    let (mut actions, mut probs, mut rng) = (vec![Action::Hover; n], vec![0.0; n * 7], EnvRng::new(seed));
+    while !env.is_done() {
+        policy.act(env.observations(), &layout, ActMode::Greedy, &mut rng, &mut probs, &mut actions);
+        env.step(&actions).unwrap();
+    }
+    (env.metrics().score(), env.metrics().big_delivered)
+}
+
+#[test]
+fn the_planner_delivers_both_kinds_and_beats_random_by_far() {
+    let cfg = EnvConfig { episode_len: 1500, ..EnvConfig::default() };
+    let mut planner = HeuristicPolicy::new(Scale::for_config(&cfg));
+    let runs: Vec<_> = (0..3).map(|seed| score(&cfg, &mut planner, 100 + seed)).collect();
+    let mean = runs.iter().map(|r| r.0).sum::<f32>() / 3.0;
+    // Measured 25.5-30 per 1500 steps (about 62 per 3000); a real regression
+    // falls well below this floor.
+    eprintln!("planner over 1500 steps: {runs:?}");
+    assert!(mean >= 22.0, "mean Score {mean} over 1500 steps: {runs:?}");
+    assert!(runs.iter().all(|r| r.1 >= 2), "big cargo delivered in every episode: {runs:?}");
+    let random = score(&cfg, &mut RandomPolicy, 100).0;
+    assert!(random < 1.0, "random scored {random}");
+}
+
+#[test]
+fn the_planner_never_panics_on_odd_configs_and_scalings() {
+    for (agents, map, buildings, scaled) in [(1, 5, 2, false), (2, 13, 3, true), (8, 13, 6, false), (32, 20, 10, true)]
+    {
+        let cfg = EnvConfig {
+            num_agents: agents,
+            map_size: map,
+            num_buildings: buildings,
+            episode_len: 400,
+            obs_scaling: if scaled { fmaac_core::ObsScaling::Scaled } else { fmaac_core::ObsScaling::Raw },
+            ..EnvConfig::default()
+        };
+        let mut planner = HeuristicPolicy::new(Scale::for_config(&cfg));
+        score(&cfg, &mut planner, 1);
+    }
+}

@@ -1,0 +1,265 @@
+//! The policy file: round trips, the golden files, and every error case.
+
+#![allow(clippy::unwrap_used)]
+
+use fmaac_core::nn::{Activation, Actor, ActorArch, Linear};
+use fmaac_core::policy_file::{EvalSummary, FORMAT_VERSION, PolicyError, PolicyFile, PolicyMeta};
+use fmaac_core::{Env, EnvConfig, EnvRng, NeuralPolicy, ObsLayout, Policy};
+use proptest::prelude::*;
+use safetensors::tensor::{Dtype, TensorView};
+
+fn random_actor(arch: &ActorArch, layout: ObsLayout, rng: &mut EnvRng) -> Actor {
+    let layers = arch
+        .layers(&layout)
+        .iter()
+        .map(|s| {
+            let mut l = Linear::zeros(s.in_dim, s.out_dim);
+            let scale = 1.0 / (s.in_dim as f32).sqrt();
+            l.weight.iter_mut().for_each(|w| *w = rng.uniform(-scale, scale));
+            l.bias.iter_mut().for_each(|b| *b = rng.uniform(-0.1, 0.1));
+            l
+        })
+        .collect();
+    Actor::new(arch.clone(), layout, layers).unwrap()
+}
+
+fn policy(arch: ActorArch, agents: usize, seed: u64) -> PolicyFile {
+    let env = EnvConfig { num_agents: agents, ..EnvConfig::default() };
+    let layout = ObsLayout::new(env.resolved_radar_slots());
+    let mut rng = EnvRng::new(seed);
+    let actors = (0..agents).map(|_| random_actor(&arch, layout, &mut rng)).collect();
+    let meta = PolicyMeta {
+        algorithm: "fmaac".into(),
+        arch,
+        layout,
+        obs_scaling: env.obs_scaling,
+        agents_trained: agents,
+        env,
+        seed,
+        episodes: 12,
+        eval: Some(EvalSummary {
+            episodes: 2,
+            steps: 100,
+            score_mean: 1.5,
+            small_mean: 1.0,
+            big_mean: 0.5,
+            movement_mean: 80.0,
+            collisions_mean: 2.0,
+            score_per_1000m_mean: 18.75,
+        }),
+    };
+    PolicyFile::new(meta, actors).unwrap()
+}
+
+fn small_fusion() -> ActorArch {
+    ActorArch::Fusion { raycast: 8, ins: 4, radar: 8, hidden: 8, activation: Activation::LeakyRelu }
+}
+
+fn small_mlp() -> ActorArch {
+    ActorArch::Mlp { hidden: vec![6, 5], activation: Activation::Relu }
+}
+
+/// Observations of a short scripted episode.
+fn observations(agents: usize) -> Vec<f32> {
+    let mut env = Env::new(EnvConfig { num_agents: agents, ..EnvConfig::default() }).unwrap();
+    env.reset(5);
+    for _ in 0..40 {
+        env.step(&vec![fmaac_core::Action::Down; agents]).unwrap();
+    }
+    env.observations().to_vec()
+}
+
+fn all_logits(p: &PolicyFile, obs: &[f32]) -> Vec<f32> {
+    let layout = p.meta.layout;
+    let mut policy = NeuralPolicy::new(p.actors.clone());
+    let mut out = vec![0.0; 7];
+    let mut all = Vec::new();
+    for (u, row) in obs.chunks_exact(layout.len()).enumerate() {
+        policy.logits(u, row, &mut out);
+        all.extend_from_slice(&out);
+    }
+    all
+}
+
+#[test]
+fn write_then_read_gives_the_same_actors_and_logits() {
+    for arch in [ActorArch::fusion(), ActorArch::maac(), small_mlp()] {
+        let p = policy(arch.clone(), 5, 9);
+        let bytes = p.to_bytes().unwrap();
+        let back = PolicyFile::from_bytes(&bytes).unwrap();
+        assert_eq!(back, p, "{arch:?}");
+        let obs = observations(5);
+        assert_eq!(all_logits(&back, &obs), all_logits(&p, &obs));
+    }
+}
+
+#[test]
+fn more_uavs_than_actors_reuse_them_round_robin() {
+    let p = policy(small_fusion(), 2, 3);
+    let layout = p.meta.layout;
+    let row = &observations(2)[..layout.len()];
+    let batch: Vec<f32> = (0..5).flat_map(|_| row.iter().copied()).collect();
+    let mut probs = vec![0.0; 5 * 7];
+    NeuralPolicy::new(p.actors.clone()).probabilities(&batch, &layout, &mut probs);
+    assert_eq!(probs[0..7], probs[14..21], "UAV 2 uses actor 0");
+    assert_eq!(probs[7..14], probs[21..28], "UAV 3 uses actor 1");
+    assert_ne!(probs[0..7], probs[7..14]);
+    for p in probs.chunks(7) {
+        assert!((p.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+    }
+    // A bigger team needs the trained RADAR slot count; adapt_env sets it.
+    let cfg = EnvConfig { num_agents: 8, ..EnvConfig::default() };
+    assert!(matches!(p.check_env(&cfg), Err(PolicyError::Incompatible(_))));
+    assert_eq!(p.check_env(&p.adapt_env(cfg)), Ok(()));
+}
+
+/// The golden files: written by version 1 of the format and read by every
+/// later version, with the logits they must still give.
+type Golden = (&'static str, fn() -> ActorArch);
+const GOLDEN: [Golden; 2] = [("golden-fusion-v1", small_fusion), ("golden-mlp-v1", small_mlp)];
+
+fn data(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+#[test]
+fn golden_files_still_read_with_their_logits() {
+    for (name, _) in GOLDEN {
+        let bytes = std::fs::read(data(&format!("{name}.safetensors"))).unwrap();
+        let p = PolicyFile::from_bytes(&bytes).unwrap();
+        assert_eq!((p.meta.agents_trained, p.meta.seed, p.meta.episodes), (2, 77, 12), "{name}");
+        let expected: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(data(&format!("{name}.json"))).unwrap()).unwrap();
+        let obs: Vec<f32> = serde_json::from_value(expected["observations"].clone()).unwrap();
+        let want: Vec<f32> = serde_json::from_value(expected["logits"].clone()).unwrap();
+        let got = all_logits(&p, &obs);
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() <= 1e-6 * w.abs().max(1.0), "{name}: {g} vs {w}");
+        }
+    }
+}
+
+/// Rewrites the golden files; run by hand with `--ignored` only when the
+/// format version changes (and then add new files, keep the old ones).
+#[test]
+#[ignore]
+fn write_golden_files() {
+    for (name, arch) in GOLDEN {
+        let p = policy(arch(), 2, 77);
+        std::fs::write(data(&format!("{name}.safetensors")), p.to_bytes().unwrap()).unwrap();
+        let obs = observations(2);
+        let json = serde_json::json!({ "observations": obs, "logits": all_logits(&p, &obs) });
+        std::fs::write(data(&format!("{name}.json")), serde_json::to_string_pretty(&json).unwrap()).unwrap();
+    }
+}
+
+/// A SafeTensors file with these tensors and metadata entries.
+fn container(tensors: &[(&str, Dtype, Vec<usize>, Vec<u8>)], meta: &[(&str, String)]) -> Vec<u8> {
+    let views: Vec<(String, TensorView<'_>)> =
+        tensors.iter().map(|(n, d, s, b)| (n.to_string(), TensorView::new(*d, s.clone(), b).unwrap())).collect();
+    let md = (!meta.is_empty()).then(|| meta.iter().map(|(k, v)| (k.to_string(), v.clone())).collect());
+    safetensors::serialize(views, md).unwrap()
+}
+
+/// The tensors and metadata of a valid file, to break one piece at a time.
+type Tensors = Vec<(String, Dtype, Vec<usize>, Vec<u8>)>;
+
+fn parts(p: &PolicyFile) -> (Tensors, Vec<(&'static str, String)>) {
+    let st = p.to_bytes().unwrap();
+    let parsed = safetensors::SafeTensors::deserialize(&st).unwrap();
+    let mut tensors: Vec<_> =
+        parsed.tensors().into_iter().map(|(n, t)| (n, t.dtype(), t.shape().to_vec(), t.data().to_vec())).collect();
+    tensors.sort_by(|a, b| a.0.cmp(&b.0));
+    let meta = vec![
+        ("format", "fmaac-policy".to_string()),
+        ("format_version", FORMAT_VERSION.to_string()),
+        ("policy", serde_json::to_string(&p.meta).unwrap()),
+    ];
+    (tensors, meta)
+}
+
+fn rebuild(t: &[(String, Dtype, Vec<usize>, Vec<u8>)], m: &[(&str, String)]) -> Vec<u8> {
+    let t: Vec<_> = t.iter().map(|(n, d, s, b)| (n.as_str(), *d, s.clone(), b.clone())).collect();
+    container(&t, m)
+}
+
+#[test]
+fn every_kind_of_bad_file_gets_its_own_clear_error() {
+    let p = policy(small_fusion(), 2, 1);
+    let good = p.to_bytes().unwrap();
+    let (tensors, meta) = parts(&p);
+    let read = |b: &[u8]| PolicyFile::from_bytes(b).unwrap_err();
+
+    assert!(matches!(read(b""), PolicyError::Container(_)));
+    assert!(matches!(read(&good[..good.len() - 3]), PolicyError::Container(_)), "truncated");
+    assert!(matches!(read(&good[..20]), PolicyError::Container(_)), "truncated header");
+    assert_eq!(read(&container(&[("w", Dtype::F32, vec![1], vec![0; 4])], &[])), PolicyError::NotAPolicy);
+    assert_eq!(read(&rebuild(&tensors, &[("format", "other".into())])), PolicyError::NotAPolicy);
+
+    let mut m = meta.clone();
+    m[1].1 = "2".into();
+    assert_eq!(read(&rebuild(&tensors, &m)), PolicyError::Version { found: "2".into() });
+
+    let mut m = meta.clone();
+    m[2].1 = "{\"algorithm\": 3}".into();
+    assert!(matches!(read(&rebuild(&tensors, &m)), PolicyError::Metadata(_)));
+
+    let mut bad_meta = p.meta.clone();
+    bad_meta.layout = ObsLayout::new(3);
+    let mut m = meta.clone();
+    m[2].1 = serde_json::to_string(&bad_meta).unwrap();
+    let e = read(&rebuild(&tensors, &m));
+    assert!(matches!(&e, PolicyError::Inconsistent(s) if s.contains("layout")), "{e}");
+
+    let missing: Vec<_> = tensors.iter().filter(|t| t.0 != "actor1.radar.weight").cloned().collect();
+    assert_eq!(read(&rebuild(&missing, &meta)), PolicyError::MissingTensor("actor1.radar.weight".into()));
+
+    let mut t = tensors.clone();
+    let i = t.iter().position(|t| t.0 == "actor0.fc.bias").unwrap();
+    t[i].1 = Dtype::F64;
+    t[i].2 = vec![4];
+    assert!(matches!(read(&rebuild(&t, &meta)), PolicyError::Dtype { .. }));
+
+    let mut t = tensors.clone();
+    let i = t.iter().position(|t| t.0 == "actor0.ray.weight").unwrap();
+    t[i].2 = vec![t[i].2[1], t[i].2[0]];
+    let e = read(&rebuild(&t, &meta));
+    assert_eq!(e, PolicyError::Shape { name: "actor0.ray.weight".into(), expected: vec![27, 8], found: vec![8, 27] });
+    assert!(e.to_string().contains("[8, 27]"), "{e}");
+
+    let mut t = tensors.clone();
+    let i = t.iter().position(|t| t.0 == "actor1.out.weight").unwrap();
+    t[i].3[4..8].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert_eq!(read(&rebuild(&t, &meta)), PolicyError::NonFinite { name: "actor1.out.weight".into() });
+
+    let mut t = tensors.clone();
+    t.push(("actor2.out.bias".into(), Dtype::F32, vec![7], vec![0; 28]));
+    assert_eq!(read(&rebuild(&t, &meta)), PolicyError::UnexpectedTensor("actor2.out.bias".into()));
+
+    // Every message names the problem.
+    for e in [PolicyError::NotAPolicy, PolicyError::MissingTensor("x".into())] {
+        assert!(!e.to_string().is_empty());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {
+        let _ = PolicyFile::from_bytes(&bytes);
+    }
+
+    #[test]
+    fn damaged_files_never_panic(cuts in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8), keep in any::<usize>()) {
+        let good = policy(small_fusion(), 2, 4).to_bytes().unwrap();
+        let mut bytes = good.clone();
+        for (at, value) in cuts {
+            let i = at % bytes.len();
+            bytes[i] = value;
+        }
+        bytes.truncate(keep % (good.len() + 1));
+        let _ = PolicyFile::from_bytes(&bytes);
+    }
+}
