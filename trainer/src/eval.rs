@@ -232,9 +232,10 @@ pub fn evaluate(
     };
     Ok(EvalReport {
         policy: spec.name(),
-        mode: match mode {
-            ActMode::Greedy => "greedy",
-            ActMode::Sample => "sample",
+        // The random policy samples whatever the mode says.
+        mode: match (spec, mode) {
+            (LoadedPolicy::Random, _) | (_, ActMode::Sample) => "sample",
+            (_, ActMode::Greedy) => "greedy",
         },
         episodes,
         steps: cfg.episode_len,
