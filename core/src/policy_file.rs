@@ -1,7 +1,7 @@
 //! The policy file: the trained decentralised actors of one run, shared
 //! between the trainer, the evaluator, the browser and anyone else.
 //!
-//! It is a [SafeTensors](https://github.com/huggingface/safetensors) file,
+//! It is a SafeTensors file,
 //! readable by any SafeTensors library:
 //! - tensors `actor{i}.{layer}.weight` (`[inputs, outputs]`, f32) and
 //!   `actor{i}.{layer}.bias` (`[outputs]`), for each trained actor `i` and

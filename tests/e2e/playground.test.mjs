@@ -1,0 +1,149 @@
+// End-to-end test of the playground page in Debian's Chromium, driven by
+// playwright-core: it loads without console errors, draws a non-blank
+// canvas, reacts to the UAV knob, survives a corrupt policy file, and meets
+// its frame budget. Needs `scripts/build-web` first. Writes a screenshot and
+// the measured figures to target-e2e/.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { createServer } from 'node:http';
+import { readFile, mkdir, writeFile, copyFile } from 'node:fs/promises';
+import { extname, join, normalize, resolve } from 'node:path';
+import { gzipSync } from 'node:zlib';
+import { chromium } from 'playwright-core';
+
+const ROOT = resolve(import.meta.dirname, '../..');
+const WWW = join(ROOT, 'www');
+const OUT = join(ROOT, 'target-e2e');
+const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm',
+  '.json': 'application/json', '.safetensors': 'application/octet-stream' };
+
+let server, browser, page, url;
+const consoleErrors = [];
+const figures = {};
+
+before(async () => {
+  server = createServer(async (req, res) => {
+    const path = normalize(decodeURIComponent(new URL(req.url, 'http://x').pathname)).replace(/^(\.\.[/\\])+/, '');
+    const file = join(WWW, path.endsWith('/') ? `${path}index.html` : path);
+    try {
+      const body = await readFile(file);
+      res.writeHead(200, { 'content-type': TYPES[extname(file)] ?? 'application/octet-stream' });
+      res.end(body);
+    } catch {
+      res.writeHead(404);
+      res.end('not found');
+    }
+  });
+  await new Promise((ok) => server.listen(0, '127.0.0.1', ok));
+  url = `http://127.0.0.1:${server.address().port}/`;
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking',
+      '--disable-component-update', '--no-first-run', '--disable-sync', '--disable-dev-shm-usage'],
+  });
+  page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await page.goto(url);
+  await page.waitForSelector('body[data-ready=true]', { state: 'attached', timeout: 30_000 }).catch((e) => {
+    throw new Error(`the page did not start: ${consoleErrors.join(' | ')} ${e.message}`);
+  });
+  await mkdir(OUT, { recursive: true });
+});
+
+after(async () => {
+  await writeFile(join(OUT, 'figures.json'), JSON.stringify(figures, null, 2));
+  console.log('measured', JSON.stringify(figures));
+  await browser?.close();
+  server?.close();
+});
+
+const stepCount = async () => Number((await page.textContent('#stat-steps')).split(' ')[0]);
+
+test('the page loads without console errors and the simulation runs', async () => {
+  const first = await stepCount();
+  await page.waitForTimeout(1000);
+  assert.ok((await stepCount()) > first, 'steps advance');
+  assert.deepEqual(consoleErrors, []);
+});
+
+test('the canvas is not blank', async () => {
+  // A busy moment for the picture: fast-forward with the rays drawn.
+  await page.fill('#speed', '20');
+  await page.dispatchEvent('#speed', 'input');
+  await page.check('#rays');
+  await page.waitForTimeout(2500);
+  await page.fill('#speed', '1');
+  await page.dispatchEvent('#speed', 'input');
+  const shot = join(OUT, 'playground.png');
+  await page.screenshot({ path: shot });
+  if (process.env.UPDATE_SCREENSHOT) await copyFile(shot, join(ROOT, 'docs/images/playground.png'));
+  const distinct = await page.evaluate(() => {
+    const c = document.querySelector('#view canvas');
+    const probe = document.createElement('canvas');
+    probe.width = 160;
+    probe.height = 90;
+    const ctx = probe.getContext('2d');
+    ctx.drawImage(c, 0, 0, probe.width, probe.height);
+    const px = ctx.getImageData(0, 0, probe.width, probe.height).data;
+    const colours = new Set();
+    for (let i = 0; i < px.length; i += 4) colours.add((px[i] >> 4) << 8 | (px[i + 1] >> 4) << 4 | (px[i + 2] >> 4));
+    return colours.size;
+  });
+  figures.distinct_canvas_colours = distinct;
+  assert.ok(distinct >= 8, `only ${distinct} distinct colours on the canvas`);
+});
+
+test('the UAV knob changes the UAV count', async () => {
+  await page.fill('input[name=num_agents]', '12');
+  await page.dispatchEvent('input[name=num_agents]', 'change');
+  await page.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '12');
+  await page.fill('input[name=num_agents]', '0');
+  await page.dispatchEvent('input[name=num_agents]', 'change');
+  await page.waitForFunction(() => document.querySelector('#error').textContent.includes('num_agents'));
+  assert.equal(await page.textContent('#stat-uavs'), '12', 'an invalid knob keeps the running world');
+});
+
+test('a corrupt policy file shows an error and the simulation keeps running', async () => {
+  await page.setInputFiles('#policy-file', { name: 'broken.safetensors', mimeType: 'application/octet-stream',
+    buffer: Buffer.from('this is not a policy file at all') });
+  await page.waitForFunction(() => document.querySelector('#error').textContent.includes('Could not load broken'));
+  const before = await stepCount();
+  await page.waitForTimeout(500);
+  assert.ok((await stepCount()) > before, 'still stepping');
+  assert.equal(await page.inputValue('#policy'), 'heuristic');
+});
+
+test('frame budget: 5 UAVs at 1 step per frame, and 32 UAVs in real time', async () => {
+  const setAgents = async (n) => {
+    await page.fill('input[name=num_agents]', String(n));
+    await page.dispatchEvent('input[name=num_agents]', 'change');
+    await page.waitForFunction((k) => document.querySelector('#stat-uavs').textContent === String(k), n);
+  };
+  const settle = async () => {
+    const f0 = (await page.evaluate(() => window.fmaac.timing())).frames;
+    await page.waitForFunction((f) => window.fmaac.timing().frames > f + 60, f0, { timeout: 60_000 });
+    return page.evaluate(() => window.fmaac.timing());
+  };
+  await setAgents(5);
+  const five = await settle();
+  figures.uavs5_frame_ms = five.frameMs;
+  figures.uavs5_step_ms = five.stepMs;
+  figures.uavs5_render_ms = five.renderMs;
+  await setAgents(32);
+  const many = await settle();
+  figures.uavs32_frame_ms = many.frameMs;
+  figures.uavs32_steps_per_sec = await page.evaluate(() => window.fmaac.stepsPerSecond(500));
+  assert.ok(five.frameMs < 16, `5 UAVs: ${five.frameMs.toFixed(2)} ms per frame`);
+  // Real time is 50 steps per simulated second.
+  assert.ok(figures.uavs32_steps_per_sec >= 50, `32 UAVs: ${figures.uavs32_steps_per_sec.toFixed(0)} steps/s`);
+  assert.deepEqual(consoleErrors, []);
+});
+
+test('the gzipped wasm is under 1 MB', async () => {
+  const wasm = await readFile(join(WWW, 'pkg/fmaac_web_bg.wasm'));
+  figures.wasm_bytes = wasm.length;
+  figures.wasm_gzip_bytes = gzipSync(wasm, { level: 9 }).length;
+  assert.ok(figures.wasm_gzip_bytes < 1_000_000, `${figures.wasm_gzip_bytes} bytes gzipped`);
+});

@@ -1,0 +1,333 @@
+//! # fmaac-web
+//!
+//! The playground's engine: the LDS environment and the decentralised
+//! actors of `fmaac-core`, behind one [`Playground`] handle for JavaScript.
+//!
+//! Rust owns the state and JS owns the frame: after each `step`, JS builds
+//! `Float32Array` views over wasm memory (the `memory` export that `init()`
+//! returns) at the `*_ptr()` addresses, rebuilt every frame since memory
+//! growth detaches old views, and copies them into three.js meshes. Nothing
+//! is serialised per frame.
+//!
+//! Buffer layouts (f32 each):
+//! - UAVs, [`UAV_STRIDE`] per UAV: x, y, z, vx, vy, vz, holding (0 nothing,
+//!   1 small, 2 big), motor cut (0/1);
+//! - cargo, [`CARGO_STRIDE`] per cargo: x, y, z, kind (0 small, 1 big),
+//!   carrier (0 waiting, 1 one holder, 2 pair), destination x, destination z,
+//!   id;
+//! - buildings, [`BUILDING_STRIDE`] each: min x, y, z, max x, y, z;
+//! - hubs: small x, z, big x, z, small pad side, big pad side;
+//! - rays, [`RAY_STRIDE`] per UAV: 9 distances (m), then 9 kinds (0 clear,
+//!   1 building, 2 UAV or cargo);
+//! - probabilities, 7 per UAV, in action order.
+
+mod buffers;
+pub mod scenario;
+
+use fmaac_core::policy_file::PolicyFile;
+use fmaac_core::sensors::Scale;
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, RandomPolicy};
+use wasm_bindgen::prelude::*;
+
+pub use buffers::{BUILDING_STRIDE, CARGO_STRIDE, RAY_STRIDE, UAV_STRIDE};
+
+/// Which policy flies the UAVs.
+enum Driver {
+    Random(RandomPolicy),
+    Heuristic(HeuristicPolicy),
+    Neural(NeuralPolicy),
+}
+
+impl Driver {
+    fn policy(&mut self) -> &mut dyn Policy {
+        match self {
+            Self::Random(p) => p,
+            Self::Heuristic(p) => p,
+            Self::Neural(p) => p,
+        }
+    }
+}
+
+/// The live metrics of the running episode.
+#[wasm_bindgen]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stats {
+    /// Small cargo delivered.
+    pub small: u32,
+    /// Big cargo delivered.
+    pub big: u32,
+    /// small + 1.5 big.
+    pub score: f32,
+    /// Total path length of all UAVs (m).
+    pub movement: f64,
+    /// Collision events.
+    pub collisions: u32,
+    /// Score per 1000 m.
+    pub score_per_1000m: f32,
+    /// Steps into the episode.
+    pub steps: u32,
+    /// Episodes started since the playground was configured.
+    pub episode: u32,
+    /// Mean per-UAV return.
+    pub mean_return: f64,
+}
+
+/// The playground: one environment, one policy, render buffers.
+#[wasm_bindgen]
+pub struct Playground {
+    base: EnvConfig,
+    env: Env,
+    driver: Driver,
+    driver_name: String,
+    file: Option<PolicyFile>,
+    mode: ActMode,
+    rng: EnvRng,
+    seed: u32,
+    episode: u32,
+    actions: Vec<Action>,
+    probs: Vec<f32>,
+    bufs: buffers::Buffers,
+}
+
+fn js_error(e: impl core::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// Parses a partial `EnvConfig` (missing fields take the defaults).
+fn parse_config(json: &str) -> Result<EnvConfig, JsError> {
+    let cfg: EnvConfig = if json.trim().is_empty() {
+        EnvConfig::default()
+    } else {
+        serde_json::from_str(json).map_err(|e| js_error(format!("invalid config: {e}")))?
+    };
+    cfg.validate().map_err(js_error)?;
+    Ok(cfg)
+}
+
+#[wasm_bindgen]
+impl Playground {
+    /// A playground for the config `config_json` (a JSON object with any
+    /// `EnvConfig` fields, e.g. `{"num_agents": 8}`), flown by the scripted
+    /// planner, reset with `seed`. Invalid configs throw with the reason.
+    #[wasm_bindgen(constructor)]
+    pub fn new(config_json: &str, seed: u32) -> Result<Playground, JsError> {
+        console_error_panic_hook::set_once();
+        let base = parse_config(config_json)?;
+        let env = Env::new(base.clone()).map_err(js_error)?;
+        let n = base.num_agents;
+        let mut pg = Playground {
+            driver: Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))),
+            driver_name: "heuristic".into(),
+            base,
+            env,
+            file: None,
+            mode: ActMode::Greedy,
+            rng: EnvRng::new(seed as u64),
+            seed,
+            episode: 0,
+            actions: vec![Action::Hover; n],
+            probs: vec![0.0; n * Action::COUNT],
+            bufs: buffers::Buffers::default(),
+        };
+        pg.reset(seed);
+        Ok(pg)
+    }
+
+    /// Rebuilds the environment from `config_json`, keeping the policy. On
+    /// error nothing changes.
+    pub fn configure(&mut self, config_json: &str) -> Result<(), JsError> {
+        let base = parse_config(config_json)?;
+        self.rebuild(base, self.driver_name.clone())
+    }
+
+    /// Chooses the policy: `heuristic`, `random`, or `file` (the last file
+    /// given to `load_policy`).
+    pub fn set_policy(&mut self, name: &str) -> Result<(), JsError> {
+        self.rebuild(self.base.clone(), name.to_string())
+    }
+
+    /// Greedy (most probable) or sampled actions.
+    pub fn set_sampling(&mut self, sample: bool) {
+        self.mode = if sample { ActMode::Sample } else { ActMode::Greedy };
+    }
+
+    /// Validates a policy file and, if it is usable, switches to it; returns
+    /// a JSON summary of what it holds. On error the running simulation and
+    /// policy are untouched.
+    pub fn load_policy(&mut self, bytes: &[u8]) -> Result<String, JsError> {
+        let file = PolicyFile::from_bytes(bytes).map_err(js_error)?;
+        let summary = serde_json::json!({
+            "algorithm": file.meta.algorithm,
+            "actors": file.meta.agents_trained,
+            "arch": file.meta.arch,
+            "radar_slots": file.meta.layout.radar_slots,
+            "obs_scaling": file.meta.obs_scaling,
+            "episodes": file.meta.episodes,
+            "seed": file.meta.seed,
+            "eval": file.meta.eval,
+        })
+        .to_string();
+        let previous = self.file.replace(file);
+        if let Err(e) = self.rebuild(self.base.clone(), "file".into()) {
+            self.file = previous;
+            return Err(e);
+        }
+        Ok(summary)
+    }
+
+    fn rebuild(&mut self, base: EnvConfig, driver: String) -> Result<(), JsError> {
+        let (cfg, d) = match driver.as_str() {
+            "random" => (base.clone(), Driver::Random(RandomPolicy)),
+            "heuristic" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base)))),
+            "file" => {
+                let file = self.file.as_ref().ok_or_else(|| js_error("no policy file loaded"))?;
+                let cfg = file.adapt_env(base.clone());
+                cfg.validate().map_err(js_error)?;
+                file.check_env(&cfg).map_err(js_error)?;
+                (cfg, Driver::Neural(NeuralPolicy::new(file.actors.clone())))
+            }
+            other => return Err(js_error(format!("unknown policy {other:?}: use heuristic, random or file"))),
+        };
+        let env = Env::new(cfg).map_err(js_error)?;
+        let n = base.num_agents;
+        self.base = base;
+        self.env = env;
+        self.driver = d;
+        self.driver_name = driver;
+        self.actions = vec![Action::Hover; n];
+        self.probs = vec![0.0; n * Action::COUNT];
+        self.episode = 0;
+        self.reset(self.seed);
+        Ok(())
+    }
+
+    /// Starts a new episode from `seed`.
+    pub fn reset(&mut self, seed: u32) {
+        self.seed = seed;
+        self.rng = EnvRng::new(seed as u64 ^ 0x5EED);
+        self.env.reset(seed as u64);
+        self.episode += 1;
+        self.decide();
+        self.bufs.refresh(&self.env);
+    }
+
+    /// Advances `n` steps; at an episode's end the next one starts with the
+    /// next seed. Returns the steps taken.
+    pub fn step(&mut self, n: u32) -> u32 {
+        for _ in 0..n {
+            if self.env.is_done() {
+                self.reset(self.seed.wrapping_add(1));
+            }
+            if self.env.step(&self.actions).is_err() {
+                break;
+            }
+            self.decide();
+        }
+        self.bufs.refresh(&self.env);
+        n
+    }
+
+    /// Chooses the next actions (and their probabilities) from the current
+    /// observations.
+    fn decide(&mut self) {
+        let layout = *self.env.layout();
+        let obs = self.env.observations();
+        self.driver.policy().act(obs, &layout, self.mode, &mut self.rng, &mut self.probs, &mut self.actions);
+    }
+
+    /// The running episode's metrics.
+    pub fn stats(&self) -> Stats {
+        let m = self.env.metrics();
+        Stats {
+            small: m.small_delivered,
+            big: m.big_delivered,
+            score: m.score(),
+            movement: m.movement,
+            collisions: m.collisions,
+            score_per_1000m: m.score_per_1000m(),
+            steps: m.steps,
+            episode: self.episode,
+            mean_return: m.mean_return(),
+        }
+    }
+
+    /// The policy's name: heuristic, random or file.
+    pub fn policy_name(&self) -> String {
+        self.driver_name.clone()
+    }
+
+    /// UAVs.
+    pub fn num_agents(&self) -> u32 {
+        self.env.world().uavs.len() as u32
+    }
+
+    /// Cargo cubes in the world now (waiting or held).
+    pub fn num_cargo(&self) -> u32 {
+        self.env.world().cargo.len() as u32
+    }
+
+    /// Buildings.
+    pub fn num_buildings(&self) -> u32 {
+        self.env.world().buildings.len() as u32
+    }
+
+    /// Map side in cells.
+    pub fn map_size(&self) -> u32 {
+        self.env.config().map_size as u32
+    }
+
+    /// The action each UAV takes next, by index (0..7).
+    pub fn actions(&self) -> Vec<u8> {
+        self.actions.iter().map(|a| *a as u8).collect()
+    }
+
+    /// Address of the UAV buffer.
+    pub fn uav_ptr(&self) -> *const f32 {
+        self.bufs.uavs.as_ptr()
+    }
+
+    /// Address of the cargo buffer (`num_cargo() * CARGO_STRIDE` floats).
+    pub fn cargo_ptr(&self) -> *const f32 {
+        self.bufs.cargo.as_ptr()
+    }
+
+    /// Address of the building buffer.
+    pub fn building_ptr(&self) -> *const f32 {
+        self.bufs.buildings.as_ptr()
+    }
+
+    /// Address of the hub buffer (6 floats).
+    pub fn hub_ptr(&self) -> *const f32 {
+        self.bufs.hubs.as_ptr()
+    }
+
+    /// Address of the ray buffer (`num_agents() * RAY_STRIDE` floats).
+    pub fn ray_ptr(&self) -> *const f32 {
+        self.bufs.rays.as_ptr()
+    }
+
+    /// Address of the action probabilities (`num_agents() * 7` floats).
+    pub fn probs_ptr(&self) -> *const f32 {
+        self.probs.as_ptr()
+    }
+
+    /// Floats per UAV in the UAV buffer.
+    pub fn uav_stride() -> u32 {
+        UAV_STRIDE as u32
+    }
+
+    /// Floats per cargo in the cargo buffer.
+    pub fn cargo_stride() -> u32 {
+        CARGO_STRIDE as u32
+    }
+
+    /// Floats per building in the building buffer.
+    pub fn building_stride() -> u32 {
+        BUILDING_STRIDE as u32
+    }
+
+    /// Floats per UAV in the ray buffer.
+    pub fn ray_stride() -> u32 {
+        RAY_STRIDE as u32
+    }
+}

@@ -1,0 +1,48 @@
+//! A fixed scenario whose metrics must come out the same natively and in
+//! the browser: the cross-platform determinism check.
+
+use fmaac_core::policy_file::PolicyFile;
+use fmaac_core::sensors::Scale;
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy};
+
+/// A small fusion policy for 2 UAVs, one of the core crate's golden files.
+pub const GOLDEN_FUSION: &[u8] = include_bytes!("../../core/tests/data/golden-fusion-v1.safetensors");
+
+/// Bit patterns of an episode's outcome: score, small, big, collisions,
+/// movement (f64 bits), and the per-UAV returns (f64 bits).
+pub fn fingerprint(env: &Env) -> Vec<u64> {
+    let m = env.metrics();
+    let mut v = vec![m.score().to_bits() as u64, m.small_delivered as u64, m.big_delivered as u64, m.collisions as u64];
+    v.push(m.movement.to_bits());
+    v.extend(m.returns.iter().map(|r| r.to_bits()));
+    v
+}
+
+fn play(cfg: EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64, steps: u32) -> Vec<u64> {
+    let mut env = Env::new(cfg).expect("valid scenario config");
+    env.reset(seed);
+    let n = env.config().num_agents;
+    let layout = *env.layout();
+    let (mut actions, mut probs, mut rng) = (vec![Action::Hover; n], vec![0.0; n * 7], EnvRng::new(seed));
+    for _ in 0..steps {
+        policy.act(env.observations(), &layout, mode, &mut rng, &mut probs, &mut actions);
+        if env.step(&actions).is_err() {
+            break;
+        }
+    }
+    fingerprint(&env)
+}
+
+/// 1000 steps of the scripted planner on the default config, seed 7.
+pub fn heuristic_1000() -> Vec<u64> {
+    let cfg = EnvConfig { episode_len: 1000, ..EnvConfig::default() };
+    play(cfg.clone(), &mut HeuristicPolicy::new(Scale::for_config(&cfg)), ActMode::Greedy, 7, 1000)
+}
+
+/// 1000 steps of the golden fusion actors driving 6 UAVs (round-robin),
+/// sampling from their probabilities, so every probability bit counts.
+pub fn neural_1000() -> Vec<u64> {
+    let file = PolicyFile::from_bytes(GOLDEN_FUSION).expect("the golden file reads");
+    let cfg = file.adapt_env(EnvConfig { num_agents: 6, episode_len: 1000, ..EnvConfig::default() });
+    play(cfg, &mut NeuralPolicy::new(file.actors), ActMode::Sample, 11, 1000)
+}

@@ -1,0 +1,50 @@
+//! The web API in a real browser (headless Chromium via
+//! wasm-bindgen-test-runner): a known tiny scenario, errors as JS errors,
+//! and the same fingerprints as the native build.
+
+#![cfg(target_arch = "wasm32")]
+#![allow(clippy::unwrap_used)]
+
+use fmaac_web::{Playground, scenario};
+use wasm_bindgen_test::*;
+
+wasm_bindgen_test_configure!(run_in_browser);
+
+#[wasm_bindgen_test]
+fn fingerprints_match_the_native_build() {
+    let pinned: serde_json::Value = serde_json::from_str(include_str!("fingerprints.json")).unwrap();
+    let got =
+        serde_json::json!({ "heuristic_1000": scenario::heuristic_1000(), "neural_1000": scenario::neural_1000() });
+    assert_eq!(got, pinned);
+}
+
+#[wasm_bindgen_test]
+fn playground_steps_and_reports() {
+    let mut pg = Playground::new(r#"{"num_agents": 3, "num_buildings": 2}"#, 4).unwrap();
+    assert_eq!((pg.num_agents(), pg.num_buildings()), (3, 2));
+    assert_eq!(pg.step(200), 200);
+    let s = pg.stats();
+    assert_eq!(s.steps, 200);
+    assert!(s.movement > 0.0);
+    assert_eq!(pg.actions().len(), 3);
+    pg.set_policy("random").unwrap();
+    pg.step(10);
+    assert_eq!(pg.policy_name(), "random");
+}
+
+#[wasm_bindgen_test]
+fn bad_input_is_a_js_error_and_changes_nothing() {
+    assert!(Playground::new(r#"{"num_agents": 0}"#, 1).is_err());
+    assert!(Playground::new("{not json", 1).is_err());
+    let mut pg = Playground::new("", 1).unwrap();
+    pg.step(5);
+    assert!(pg.load_policy(b"definitely not a policy").is_err());
+    assert!(pg.configure(r#"{"map_size": 1}"#).is_err());
+    assert!(pg.set_policy("file").is_err(), "no file loaded yet");
+    assert_eq!((pg.policy_name().as_str(), pg.stats().steps), ("heuristic", 5));
+    let summary = pg.load_policy(scenario::GOLDEN_FUSION).unwrap();
+    assert!(summary.contains("\"actors\":2"), "{summary}");
+    assert_eq!(pg.policy_name(), "file");
+    pg.step(50);
+    assert_eq!(pg.num_agents(), 5, "5 UAVs on 2 actors, round-robin");
+}

@@ -1,0 +1,402 @@
+// The playground page: Rust (wasm) owns the simulation, this file owns the
+// frame. Each frame: step the Playground, build Float32Array views over wasm
+// memory at its buffer addresses (memory growth detaches old views, so they
+// are rebuilt every frame), copy them into three.js instanced meshes, render.
+
+import init, { Playground } from './pkg/fmaac_web.js';
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+const ACTIONS = ['hover', '+z fwd', '-z back', '+x right', '-x left', 'up', 'down'];
+// Colours of the paper's Fig. 8.
+const COLOURS = {
+  building: 0x8a8f98, small: 0x2f6fe4, big: 0xd9363e, smallPad: 0x37b24d, bigPad: 0xf783ac,
+  hub: 0x1c7ed6, uav: 0xf1f3f5, uavSmall: 0x74c0fc, uavBig: 0xff8787, ground: 0x2b3138,
+};
+const MAX_CARGO = 256;
+
+const $ = (id) => document.getElementById(id);
+const state = { paused: false, stepOnce: false, showRays: false, selected: -1, history: [], frameMs: 0, stepMs: 0,
+  renderMs: 0, frames: 0 };
+
+function showError(message) {
+  $('error').textContent = message ? String(message) : '';
+}
+
+function worldConfig() {
+  const form = new FormData($('world'));
+  const cfg = {};
+  for (const key of ['num_agents', 'num_buildings', 'map_size', 'max_small', 'max_big', 'episode_len']) {
+    cfg[key] = Number(form.get(key));
+  }
+  return { cfg, seed: Number(form.get('seed')) >>> 0 };
+}
+
+// ---------------------------------------------------------------- scene
+
+function makeScene() {
+  let renderer;
+  try {
+    renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  } catch (e) {
+    const note = document.createElement('p');
+    note.className = 'notice';
+    note.textContent = 'WebGL is not available in this browser: the simulation runs, but cannot be drawn.';
+    $('view').append(note);
+    return null;
+  }
+  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+  $('view').append(renderer.domElement);
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(0x161b22);
+  const camera = new THREE.PerspectiveCamera(50, 1, 0.1, 200);
+  camera.position.set(11, 13, 15);
+  const controls = new OrbitControls(camera, renderer.domElement);
+  controls.target.set(0, 1, 0);
+  controls.update();
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x334455, 1.6));
+  const sun = new THREE.DirectionalLight(0xffffff, 1.4);
+  sun.position.set(5, 12, 7);
+  scene.add(sun);
+
+  const box = new THREE.BoxGeometry(1, 1, 1);
+  const pad = new THREE.PlaneGeometry(1, 1).rotateX(-Math.PI / 2);
+  const mat = (color, extra = {}) => new THREE.MeshLambertMaterial({ color, ...extra });
+  const instanced = (geometry, material, count) => {
+    const mesh = new THREE.InstancedMesh(geometry, material, count);
+    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    mesh.count = 0;
+    scene.add(mesh);
+    return mesh;
+  };
+  const uavGeometry = new THREE.SphereGeometry(0.42, 20, 12);
+  const meshes = {
+    buildings: instanced(box, mat(COLOURS.building), 512),
+    smallCargo: instanced(box, mat(COLOURS.small), MAX_CARGO),
+    bigCargo: instanced(box, mat(COLOURS.big), MAX_CARGO),
+    smallPads: instanced(pad, mat(COLOURS.smallPad), MAX_CARGO),
+    bigPads: instanced(pad, mat(COLOURS.bigPad), MAX_CARGO),
+    hubs: instanced(pad, mat(COLOURS.hub), 2),
+    uavs: instanced(uavGeometry, mat(0xffffff, { transparent: true, opacity: 0.92 }), 64),
+  };
+  meshes.uavs.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(64 * 3), 3);
+  const rayLines = new THREE.LineSegments(
+    new THREE.BufferGeometry(),
+    new THREE.LineBasicMaterial({ vertexColors: true, transparent: true, opacity: 0.7 }),
+  );
+  rayLines.geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(64 * 9 * 6), 3));
+  rayLines.geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(64 * 9 * 6), 3));
+  scene.add(rayLines);
+  const ground = new THREE.Mesh(pad, mat(COLOURS.ground));
+  scene.add(ground);
+  let grid = null;
+
+  function resize() {
+    const { clientWidth: w, clientHeight: h } = $('view');
+    renderer.setSize(w, h, false);
+    camera.aspect = w / Math.max(h, 1);
+    camera.updateProjectionMatrix();
+  }
+  window.addEventListener('resize', resize);
+  resize();
+
+  function setMap(size) {
+    ground.scale.set(size, 1, size);
+    // Cell centres sit at integer coordinates from -floor(size/2).
+    const offset = -Math.floor(size / 2) - 0.5 + size / 2;
+    ground.position.set(offset, -0.001, offset);
+    if (grid) scene.remove(grid);
+    grid = new THREE.GridHelper(size, size, 0x3b4450, 0x3b4450);
+    grid.position.set(offset, 0.002, offset);
+    scene.add(grid);
+  }
+
+  return { renderer, scene, camera, meshes, rayLines, setMap };
+}
+
+// ---------------------------------------------------------------- frame copy
+
+const m4 = new THREE.Matrix4();
+const q = new THREE.Quaternion();
+const colour = new THREE.Color();
+
+function place(mesh, i, x, y, z, sx, sy, sz) {
+  m4.compose(new THREE.Vector3(x, y, z), q, new THREE.Vector3(sx, sy, sz));
+  mesh.setMatrixAt(i, m4);
+}
+
+function copyFrame(view, pg, memory) {
+  const f32 = (ptr, len) => new Float32Array(memory.buffer, ptr, len);
+  const { meshes } = view;
+  const n = pg.num_agents();
+  const us = Playground.uav_stride();
+  const uavs = f32(pg.uav_ptr(), n * us);
+  meshes.uavs.count = n;
+  for (let i = 0; i < n; i++) {
+    const o = i * us;
+    place(meshes.uavs, i, uavs[o], uavs[o + 1], uavs[o + 2], 1, 0.45, 1);
+    const held = uavs[o + 6];
+    colour.setHex(held === 1 ? COLOURS.uavSmall : held === 2 ? COLOURS.uavBig : COLOURS.uav);
+    if (i === state.selected) colour.setHex(0xffd43b);
+    meshes.uavs.setColorAt(i, colour);
+  }
+  const nc = Math.min(pg.num_cargo(), MAX_CARGO);
+  const cs = Playground.cargo_stride();
+  const cargo = f32(pg.cargo_ptr(), nc * cs);
+  let small = 0, big = 0, smallPads = 0, bigPads = 0;
+  for (let i = 0; i < nc; i++) {
+    const o = i * cs;
+    const isBig = cargo[o + 3] === 1;
+    const side = isBig ? 1.0 : 0.5;
+    place(isBig ? meshes.bigCargo : meshes.smallCargo, isBig ? big++ : small++, cargo[o], cargo[o + 1], cargo[o + 2],
+      side, side, side);
+    // A cargo's destination pad shows once someone holds it.
+    if (cargo[o + 4] > 0) {
+      const p = isBig ? 1.4 : 0.7;
+      place(isBig ? meshes.bigPads : meshes.smallPads, isBig ? bigPads++ : smallPads++, cargo[o + 5], 0.004,
+        cargo[o + 6], p, 1, p);
+    }
+  }
+  Object.assign(meshes.smallCargo, { count: small });
+  Object.assign(meshes.bigCargo, { count: big });
+  Object.assign(meshes.smallPads, { count: smallPads });
+  Object.assign(meshes.bigPads, { count: bigPads });
+  const hubs = f32(pg.hub_ptr(), 6);
+  meshes.hubs.count = 2;
+  place(meshes.hubs, 0, hubs[0], 0.003, hubs[1], hubs[4], 1, hubs[4]);
+  place(meshes.hubs, 1, hubs[2], 0.003, hubs[3], hubs[5], 1, hubs[5]);
+  const nb = Math.min(pg.num_buildings(), 512);
+  const bs = Playground.building_stride();
+  const b = f32(pg.building_ptr(), nb * bs);
+  meshes.buildings.count = nb;
+  for (let i = 0; i < nb; i++) {
+    const o = i * bs;
+    // Buildings may reach below the floor; draw only what stands above it.
+    const lo = Math.max(b[o + 1], 0);
+    place(meshes.buildings, i, (b[o] + b[o + 3]) / 2, (lo + b[o + 4]) / 2, (b[o + 2] + b[o + 5]) / 2,
+      b[o + 3] - b[o], b[o + 4] - lo, b[o + 5] - b[o + 2]);
+  }
+  for (const mesh of Object.values(meshes)) {
+    mesh.instanceMatrix.needsUpdate = true;
+    if (mesh.instanceColor) mesh.instanceColor.needsUpdate = true;
+  }
+  copyRays(view, pg, uavs, us, n, f32);
+}
+
+const RAY_DIRS = [[0, 1], [Math.SQRT1_2, Math.SQRT1_2], [-Math.SQRT1_2, Math.SQRT1_2], [1, 0], [-1, 0],
+  [Math.SQRT1_2, -Math.SQRT1_2], [-Math.SQRT1_2, -Math.SQRT1_2], [0, -1], [0, -1]];
+
+function copyRays(view, pg, uavs, us, n, f32) {
+  const geo = view.rayLines.geometry;
+  view.rayLines.visible = state.showRays;
+  if (!state.showRays) return;
+  const rays = f32(pg.ray_ptr(), n * Playground.ray_stride());
+  const pos = geo.attributes.position.array;
+  const col = geo.attributes.color.array;
+  for (let i = 0; i < n; i++) {
+    const [x, y, z] = [uavs[i * us], uavs[i * us + 1], uavs[i * us + 2]];
+    for (let r = 0; r < 9; r++) {
+      const d = rays[i * 18 + r];
+      const kind = rays[i * 18 + 9 + r];
+      const k = (i * 9 + r) * 6;
+      pos.set([x, y, z, x + RAY_DIRS[r][0] * d, y, z + RAY_DIRS[r][1] * d], k);
+      colour.setHex(kind === 1 ? 0xff922b : kind === 2 ? 0xffd43b : 0x5c7cfa);
+      col.set([colour.r, colour.g, colour.b, colour.r, colour.g, colour.b], k);
+    }
+  }
+  geo.setDrawRange(0, n * 18);
+  geo.attributes.position.needsUpdate = true;
+  geo.attributes.color.needsUpdate = true;
+}
+
+// ---------------------------------------------------------------- panel
+
+function showStats(pg) {
+  const s = pg.stats();
+  $('stat-uavs').textContent = pg.num_agents();
+  $('stat-small').textContent = s.small;
+  $('stat-big').textContent = s.big;
+  $('stat-score').textContent = s.score.toFixed(1);
+  $('stat-movement').textContent = `${s.movement.toFixed(0)} m`;
+  $('stat-collisions').textContent = s.collisions;
+  $('stat-efficiency').textContent = s.score_per_1000m.toFixed(2);
+  $('stat-steps').textContent = `${s.steps} (episode ${s.episode})`;
+  $('stat-frame').textContent = `${state.frameMs.toFixed(1)} ms`;
+  const last = state.history[state.history.length - 1];
+  if (!last || last.episode !== s.episode || s.steps - last.steps >= 25) {
+    if (last && last.episode !== s.episode) state.history = [];
+    state.history.push({ steps: s.steps, score: s.score, episode: s.episode });
+    drawChart();
+  }
+  s.free();
+}
+
+function drawChart() {
+  const c = $('chart');
+  const ctx = c.getContext('2d');
+  ctx.clearRect(0, 0, c.width, c.height);
+  const h = state.history;
+  if (h.length < 2) return;
+  const maxStep = Math.max(...h.map((p) => p.steps), 1);
+  const maxScore = Math.max(...h.map((p) => p.score), 1);
+  ctx.strokeStyle = '#4da3ff';
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  h.forEach((p, i) => {
+    const x = (p.steps / maxStep) * (c.width - 8) + 4;
+    const y = c.height - 4 - (p.score / maxScore) * (c.height - 18);
+    if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+  });
+  ctx.stroke();
+  ctx.fillStyle = '#9aa4b2';
+  ctx.font = '11px system-ui';
+  ctx.fillText(`Score ${h[h.length - 1].score.toFixed(1)} at step ${h[h.length - 1].steps}`, 6, 13);
+}
+
+function showProbs(pg, memory) {
+  const i = state.selected;
+  if (i < 0 || i >= pg.num_agents()) {
+    $('probs').replaceChildren();
+    return;
+  }
+  const p = new Float32Array(memory.buffer, pg.probs_ptr(), pg.num_agents() * 7).slice(i * 7, i * 7 + 7);
+  const chosen = pg.actions()[i];
+  $('selected').textContent = `UAV ${i}: next action "${ACTIONS[chosen]}"`;
+  $('probs').replaceChildren(...ACTIONS.map((name, a) => {
+    const row = document.createElement('div');
+    row.className = 'bar' + (a === chosen ? ' chosen' : '');
+    const fill = document.createElement('div');
+    fill.className = 'fill';
+    fill.style.width = `${(p[a] * 100).toFixed(1)}%`;
+    const holder = document.createElement('div');
+    holder.append(fill);
+    const label = document.createElement('span');
+    label.textContent = name;
+    const value = document.createElement('span');
+    value.textContent = p[a].toFixed(2);
+    row.append(label, holder, value);
+    return row;
+  }));
+}
+
+// ---------------------------------------------------------------- main
+
+async function main() {
+  const wasm = await init();
+  const memory = wasm.memory;
+  const { cfg, seed } = worldConfig();
+  const pg = new Playground(JSON.stringify(cfg), seed);
+  const view = makeScene();
+  if (view) view.setMap(pg.map_size());
+
+  const applyWorld = () => {
+    const { cfg: next, seed: s } = worldConfig();
+    try {
+      pg.configure(JSON.stringify(next));
+      pg.reset(s);
+      state.history = [];
+      if (view) view.setMap(pg.map_size());
+      showError('');
+    } catch (e) {
+      showError(e.message ?? e);
+    }
+  };
+  $('world').addEventListener('submit', (e) => { e.preventDefault(); applyWorld(); });
+  $('world').addEventListener('change', applyWorld);
+  $('policy').addEventListener('change', () => {
+    try {
+      pg.set_policy($('policy').value);
+      state.history = [];
+      showError('');
+    } catch (e) {
+      showError(e.message ?? e);
+      $('policy').value = pg.policy_name();
+    }
+  });
+  const loadBytes = (bytes, name) => {
+    try {
+      const info = JSON.parse(pg.load_policy(bytes));
+      $('policy').querySelector('option[value=file]').disabled = false;
+      $('policy').value = 'file';
+      const evalText = info.eval ? `, eval Score ${info.eval.score_mean.toFixed(1)}` : '';
+      $('policy-info').textContent =
+        `${name}: ${info.algorithm}, ${info.actors} actors, ${info.episodes} training episodes${evalText}`;
+      state.history = [];
+      showError('');
+    } catch (e) {
+      showError(`Could not load ${name}: ${e.message ?? e}`);
+    }
+  };
+  $('policy-file').addEventListener('change', async () => {
+    const file = $('policy-file').files[0];
+    if (file) loadBytes(new Uint8Array(await file.arrayBuffer()), file.name);
+  });
+  fetch('policies/index.json').then((r) => (r.ok ? r.json() : [])).then((list) => {
+    if (!Array.isArray(list) || list.length === 0) return;
+    $('bundled').replaceChildren(new Option('(choose)', ''), ...list.map((p) => new Option(p.label, p.file)));
+  }).catch(() => {});
+  $('bundled').addEventListener('change', async () => {
+    const file = $('bundled').value;
+    if (!file) return;
+    const r = await fetch(`policies/${file}`);
+    if (r.ok) loadBytes(new Uint8Array(await r.arrayBuffer()), file);
+    else showError(`Could not fetch ${file}: HTTP ${r.status}`);
+  });
+  $('sample').addEventListener('change', () => pg.set_sampling($('sample').checked));
+  $('pause').addEventListener('click', () => {
+    state.paused = !state.paused;
+    $('pause').textContent = state.paused ? 'Play' : 'Pause';
+  });
+  $('step').addEventListener('click', () => { state.stepOnce = true; });
+  $('reset').addEventListener('click', () => { pg.reset(worldConfig().seed); state.history = []; });
+  $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; });
+  $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; });
+  if (view) {
+    const ray = new THREE.Raycaster();
+    view.renderer.domElement.addEventListener('click', (e) => {
+      const r = view.renderer.domElement.getBoundingClientRect();
+      const ndc = new THREE.Vector2(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
+      ray.setFromCamera(ndc, view.camera);
+      const hit = ray.intersectObject(view.meshes.uavs)[0];
+      state.selected = hit ? hit.instanceId : -1;
+      if (!hit) $('selected').textContent = 'Click a UAV to see its action probabilities.';
+    });
+  }
+
+  const frame = () => {
+    const t0 = performance.now();
+    const steps = state.paused ? (state.stepOnce ? 1 : 0) : Number($('speed').value);
+    state.stepOnce = false;
+    if (steps > 0) pg.step(steps);
+    const t1 = performance.now();
+    if (view) {
+      copyFrame(view, pg, memory);
+      view.renderer.render(view.scene, view.camera);
+    }
+    const t2 = performance.now();
+    showStats(pg);
+    showProbs(pg, memory);
+    const t3 = performance.now();
+    const k = state.frames < 30 ? 1 / (state.frames + 1) : 1 / 30;
+    state.stepMs += (t1 - t0 - state.stepMs) * k;
+    state.renderMs += (t2 - t1 - state.renderMs) * k;
+    state.frameMs += (t3 - t0 - state.frameMs) * k;
+    state.frames++;
+    requestAnimationFrame(frame);
+  };
+  requestAnimationFrame(frame);
+
+  // A small handle for tests and the curious (window.fmaac in the console).
+  window.fmaac = {
+    playground: pg,
+    timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames }),
+    stepsPerSecond: (steps = 500) => {
+      const t = performance.now();
+      pg.step(steps);
+      return (steps * 1000) / (performance.now() - t);
+    },
+  };
+  document.body.dataset.ready = 'true';
+}
+
+main().catch((e) => showError(`The playground failed to start: ${e.message ?? e}`));
