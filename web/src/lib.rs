@@ -214,6 +214,7 @@ impl Playground {
     /// Advances `n` steps; at an episode's end the next one starts with the
     /// next seed. Returns the steps taken.
     pub fn step(&mut self, n: u32) -> u32 {
+        let mut taken = 0;
         for _ in 0..n {
             if self.env.is_done() {
                 self.reset(self.seed.wrapping_add(1));
@@ -221,10 +222,11 @@ impl Playground {
             if self.env.step(&self.actions).is_err() {
                 break;
             }
+            taken += 1;
             self.decide();
         }
         self.bufs.refresh(&self.env);
-        n
+        taken
     }
 
     /// Chooses the next actions (and their probabilities) from the current

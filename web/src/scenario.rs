@@ -18,31 +18,29 @@ pub fn fingerprint(env: &Env) -> Vec<u64> {
     v
 }
 
-fn play(cfg: EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64, steps: u32) -> Vec<u64> {
-    let mut env = Env::new(cfg).expect("valid scenario config");
+fn play(cfg: EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64, steps: u32) -> Result<Vec<u64>, String> {
+    let mut env = Env::new(cfg).map_err(|e| e.to_string())?;
     env.reset(seed);
     let n = env.config().num_agents;
     let layout = *env.layout();
     let (mut actions, mut probs, mut rng) = (vec![Action::Hover; n], vec![0.0; n * 7], EnvRng::new(seed));
     for _ in 0..steps {
         policy.act(env.observations(), &layout, mode, &mut rng, &mut probs, &mut actions);
-        if env.step(&actions).is_err() {
-            break;
-        }
+        env.step(&actions).map_err(|e| e.to_string())?;
     }
-    fingerprint(&env)
+    Ok(fingerprint(&env))
 }
 
 /// 1000 steps of the scripted planner on the default config, seed 7.
-pub fn heuristic_1000() -> Vec<u64> {
+pub fn heuristic_1000() -> Result<Vec<u64>, String> {
     let cfg = EnvConfig { episode_len: 1000, ..EnvConfig::default() };
     play(cfg.clone(), &mut HeuristicPolicy::new(Scale::for_config(&cfg)), ActMode::Greedy, 7, 1000)
 }
 
 /// 1000 steps of the golden fusion actors driving 6 UAVs (round-robin),
 /// sampling from their probabilities, so every probability bit counts.
-pub fn neural_1000() -> Vec<u64> {
-    let file = PolicyFile::from_bytes(GOLDEN_FUSION).expect("the golden file reads");
+pub fn neural_1000() -> Result<Vec<u64>, String> {
+    let file = PolicyFile::from_bytes(GOLDEN_FUSION).map_err(|e| e.to_string())?;
     let cfg = file.adapt_env(EnvConfig { num_agents: 6, episode_len: 1000, ..EnvConfig::default() });
     play(cfg, &mut NeuralPolicy::new(file.actors), ActMode::Sample, 11, 1000)
 }

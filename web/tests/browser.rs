@@ -13,8 +13,7 @@ wasm_bindgen_test_configure!(run_in_browser);
 #[wasm_bindgen_test]
 fn fingerprints_match_the_native_build() {
     let pinned: serde_json::Value = serde_json::from_str(include_str!("fingerprints.json")).unwrap();
-    let got =
-        serde_json::json!({ "heuristic_1000": scenario::heuristic_1000(), "neural_1000": scenario::neural_1000() });
+    let got = serde_json::json!({ "heuristic_1000": scenario::heuristic_1000().unwrap(), "neural_1000": scenario::neural_1000().unwrap() });
     assert_eq!(got, pinned);
 }
 

@@ -11,8 +11,7 @@ fn pinned() -> serde_json::Value {
 
 #[test]
 fn native_fingerprints_match_the_pinned_ones() {
-    let got =
-        serde_json::json!({ "heuristic_1000": scenario::heuristic_1000(), "neural_1000": scenario::neural_1000() });
+    let got = serde_json::json!({ "heuristic_1000": scenario::heuristic_1000().unwrap(), "neural_1000": scenario::neural_1000().unwrap() });
     if std::env::var_os("FMAAC_PIN_FINGERPRINTS").is_some() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fingerprints.json");
         std::fs::write(path, serde_json::to_string_pretty(&got).unwrap()).unwrap();
@@ -22,7 +21,7 @@ fn native_fingerprints_match_the_pinned_ones() {
 
 #[test]
 fn the_scenario_actually_does_something() {
-    let h = scenario::heuristic_1000();
+    let h = scenario::heuristic_1000().unwrap();
     assert!(f32::from_bits(h[0] as u32) >= 5.0, "the planner delivers in 1000 steps: {h:?}");
     assert!(f64::from_bits(h[4]) > 100.0, "UAVs move");
 }
