@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::str::FromStr;
 
 use anyhow::{Context, Result, bail};
+use fmaac_core::policy_file::EvalSummary;
 use fmaac_core::sensors::Scale;
 use fmaac_core::{
     ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile, RandomPolicy,
@@ -166,26 +167,14 @@ pub struct EvalReport {
     pub policy: String,
     /// Greedy or sampled actions.
     pub mode: &'static str,
-    /// Episodes played.
-    pub episodes: usize,
-    /// Steps per episode.
-    pub steps: u32,
     /// Seed of the first episode (episode i uses seed + i).
     pub seed: u64,
     /// The environment.
     pub env: EnvConfig,
-    /// Mean Score.
-    pub score_mean: f64,
-    /// Mean small deliveries.
-    pub small_mean: f64,
-    /// Mean big deliveries.
-    pub big_mean: f64,
-    /// Mean movement (m).
-    pub movement_mean: f64,
-    /// Mean collisions.
-    pub collisions_mean: f64,
-    /// Mean Score per 1000 m.
-    pub score_per_1000m_mean: f64,
+    /// Episodes, steps and the mean of each metric (`score_mean`, ...), the
+    /// summary a policy file stores.
+    #[serde(flatten)]
+    pub means: EvalSummary,
     /// Full summaries.
     pub summary: MetricSummaries,
     /// Every episode.
@@ -237,16 +226,18 @@ pub fn evaluate(
             (LoadedPolicy::Random, _) | (_, ActMode::Sample) => "sample",
             (_, ActMode::Greedy) => "greedy",
         },
-        episodes,
-        steps: cfg.episode_len,
         seed,
         env: cfg.clone(),
-        score_mean: summary.score.mean,
-        small_mean: summary.small.mean,
-        big_mean: summary.big.mean,
-        movement_mean: summary.movement.mean,
-        collisions_mean: summary.collisions.mean,
-        score_per_1000m_mean: summary.score_per_1000m.mean,
+        means: EvalSummary {
+            episodes: episodes as u32,
+            steps: cfg.episode_len,
+            score_mean: summary.score.mean,
+            small_mean: summary.small.mean,
+            big_mean: summary.big.mean,
+            movement_mean: summary.movement.mean,
+            collisions_mean: summary.collisions.mean,
+            score_per_1000m_mean: summary.score_per_1000m.mean,
+        },
         summary,
         per_episode,
     })
@@ -259,11 +250,11 @@ impl EvalReport {
             "policy {} ({}), {} episodes x {} steps, {} UAVs, seeds {}..{}\n",
             self.policy,
             self.mode,
-            self.episodes,
-            self.steps,
+            self.means.episodes,
+            self.means.steps,
             self.env.num_agents,
             self.seed,
-            self.seed.wrapping_add(self.episodes as u64)
+            self.seed.wrapping_add(self.means.episodes as u64)
         );
         s += &format!("{:<18}{:>10}{:>10}{:>10}{:>10}{:>10}\n", "metric", "mean", "std", "min", "median", "max");
         let rows: [(&str, &Summary); 7] = [
@@ -295,7 +286,7 @@ mod tests {
         assert_eq!(a.per_episode, b.per_episode);
         assert_eq!(a.per_episode.iter().map(|e| e.seed).collect::<Vec<_>>(), [5, 6, 7]);
         // Random UAVs always move: a 200-step episode flies some metres.
-        assert!(a.movement_mean > 1.0, "{}", a.movement_mean);
+        assert!(a.means.movement_mean > 1.0, "{}", a.means.movement_mean);
         let json = serde_json::to_value(&a).unwrap();
         for key in ["score_mean", "small_mean", "big_mean", "movement_mean", "collisions_mean", "score_per_1000m_mean"]
         {
