@@ -82,6 +82,11 @@ pub struct ActorBench {
     pub baseline_micros_per_forward: f64,
     /// `baseline / kernel`.
     pub speedup_vs_baseline: f64,
+    /// Microseconds for the same actors on burn's flex backend (batch of
+    /// one per agent, logits only), measured in the same run.
+    pub burn_micros_per_forward: f64,
+    /// `burn / kernel`.
+    pub speedup_vs_burn: f64,
 }
 
 /// Textbook inference: each output a dot product down a weight column.
@@ -118,18 +123,18 @@ fn naive_logits(actor: &fmaac_core::nn::Actor, obs: &[f32], out: &mut [f32]) {
     out[..7].copy_from_slice(&y);
 }
 
-/// Times the action probabilities of `agents` actors of `arch` (random
-/// weights, paper shapes) on observations from a real episode, against the
-/// textbook loop in the same run.
+/// Times the action probabilities of `agents` actors of `arch` (untrained,
+/// paper shapes) on observations from a real episode, against the textbook
+/// loop and burn's flex backend in the same run.
 pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterations: u64) -> Result<ActorBench> {
     use fmaac_core::NeuralPolicy;
     let cfg = EnvConfig { num_agents: agents, ..EnvConfig::default() };
     let mut env = Env::new(cfg)?;
     let layout = *env.layout();
     let mut rng = EnvRng::new(3);
-    let actors =
-        crate::init::random_policy(arch.clone(), name, EnvConfig { num_agents: agents, ..EnvConfig::default() }, 3)?
-            .actors;
+    let device = burn::tensor::Device::flex();
+    let nets = crate::init::random_nets(&arch, &EnvConfig { num_agents: agents, ..EnvConfig::default() }, 3, &device);
+    let actors = nets.iter().map(crate::nets::actor::ActorNet::to_core).collect::<Result<Vec<_>>>()?;
     // A pool of real observations, so zero-skipping sees realistic inputs.
     let mut pool = Vec::new();
     let mut actions = vec![Action::Hover; agents];
@@ -158,8 +163,19 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
         }
         start.elapsed().as_secs_f64() * 1e6 / per_round as f64
     };
-    let (mut kernel, mut baseline) = (Vec::new(), Vec::new());
+    let (mut kernel, mut baseline, mut on_burn) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
+        on_burn.push(round(&mut |obs, p| {
+            for (u, (row, out)) in obs.chunks_exact(layout.len()).zip(p.chunks_exact_mut(7)).enumerate() {
+                let x = burn::tensor::Tensor::<2>::from_data(
+                    burn::tensor::TensorData::new(row.to_vec(), [1, layout.len()]),
+                    &device,
+                );
+                if let Ok(v) = nets[u].forward(x).into_data().try_to_vec::<f32>() {
+                    out.copy_from_slice(&v);
+                }
+            }
+        }));
         kernel.push(round(&mut |obs, p| policy.probabilities(obs, &layout, p)));
         baseline.push(round(&mut |obs, p| {
             for (u, (row, out)) in obs.chunks_exact(layout.len()).zip(p.chunks_exact_mut(7)).enumerate() {
@@ -172,7 +188,7 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let (kernel, baseline) = (median(&mut kernel), median(&mut baseline));
+    let (kernel, baseline, on_burn) = (median(&mut kernel), median(&mut baseline), median(&mut on_burn));
     std::hint::black_box(sink);
     Ok(ActorBench {
         arch: name.into(),
@@ -182,5 +198,7 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
         micros_per_forward: kernel,
         baseline_micros_per_forward: baseline,
         speedup_vs_baseline: baseline / kernel,
+        burn_micros_per_forward: on_burn,
+        speedup_vs_burn: on_burn / kernel,
     })
 }

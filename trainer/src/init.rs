@@ -1,37 +1,31 @@
-//! Untrained policies: actors with PyTorch-style uniform initialisation.
+//! Untrained policies: actors as burn initialises them, exported to
+//! plain Rust the way a trained run exports its actors.
 //!
 //! Used by `trainer policy-init` (a file to wire up a consumer before any
 //! training) and by the actor benchmark.
 
-use anyhow::{Result, anyhow};
-use fmaac_core::nn::{Actor, ActorArch, Linear};
-use fmaac_core::{EnvConfig, EnvRng, ObsLayout, PolicyFile, PolicyMeta};
+use anyhow::Result;
+use burn::tensor::Device;
+use fmaac_core::nn::ActorArch;
+use fmaac_core::{EnvConfig, ObsLayout, PolicyFile, PolicyMeta};
 
-/// One actor with every weight and bias uniform in `±1/sqrt(inputs)`.
-pub fn random_actor(arch: &ActorArch, layout: ObsLayout, rng: &mut EnvRng) -> Result<Actor> {
-    let layers = arch
-        .layers(&layout)
-        .iter()
-        .map(|s| {
-            let mut l = Linear::zeros(s.in_dim, s.out_dim);
-            let bound = 1.0 / (s.in_dim as f32).sqrt();
-            l.weight.iter_mut().for_each(|w| *w = rng.uniform(-bound, bound));
-            l.bias.iter_mut().for_each(|b| *b = rng.uniform(-bound, bound));
-            l
-        })
-        .collect();
-    Actor::new(arch.clone(), layout, layers).map_err(|l| anyhow!("layer {} does not fit the architecture", l.name))
+use crate::nets::actor::ActorNet;
+
+/// Untrained burn actors, one per UAV of `env`, from `seed`.
+pub fn random_nets(arch: &ActorArch, env: &EnvConfig, seed: u64, device: &Device) -> Vec<ActorNet> {
+    let layout = ObsLayout::new(env.resolved_radar_slots());
+    device.seed(seed);
+    (0..env.num_agents).map(|_| ActorNet::init(arch.clone(), layout, device)).collect()
 }
 
 /// A policy file of untrained actors, one per UAV of `env`.
 pub fn random_policy(arch: ActorArch, algorithm: &str, env: EnvConfig, seed: u64) -> Result<PolicyFile> {
-    let layout = ObsLayout::new(env.resolved_radar_slots());
-    let mut rng = EnvRng::new(seed);
-    let actors = (0..env.num_agents).map(|_| random_actor(&arch, layout, &mut rng)).collect::<Result<Vec<_>>>()?;
+    let nets = random_nets(&arch, &env, seed, &Device::flex());
+    let actors = nets.iter().map(ActorNet::to_core).collect::<Result<Vec<_>>>()?;
     let meta = PolicyMeta {
         algorithm: algorithm.into(),
         arch,
-        layout,
+        layout: ObsLayout::new(env.resolved_radar_slots()),
         obs_scaling: env.obs_scaling,
         agents_trained: env.num_agents,
         env,

@@ -8,6 +8,7 @@ mod env_args;
 mod eval;
 mod init;
 mod io;
+mod nets;
 mod stats;
 
 use anyhow::Result;
@@ -164,13 +165,15 @@ fn main() -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&b)?);
             } else {
                 println!(
-                    "actor {}: {} agents, {} multiply-adds each\nmicros_per_forward {:.2}\nbaseline_micros_per_forward {:.2}\nspeedup_vs_baseline {:.2}",
+                    "actor {}: {} agents, {} multiply-adds each\nmicros_per_forward {:.2}\nbaseline_micros_per_forward {:.2}\nspeedup_vs_baseline {:.2}\nburn_micros_per_forward {:.2}\nspeedup_vs_burn {:.2}",
                     b.arch,
                     b.agents,
                     b.macs_per_actor,
                     b.micros_per_forward,
                     b.baseline_micros_per_forward,
-                    b.speedup_vs_baseline
+                    b.speedup_vs_baseline,
+                    b.burn_micros_per_forward,
+                    b.speedup_vs_burn
                 );
             }
         }

@@ -1,0 +1,4 @@
+//! The learners' networks on burn. Library code takes a `&Device`; only
+//! `main` picks one.
+
+pub mod actor;
