@@ -3,21 +3,14 @@
 //! Subcommands: `eval` plays a policy and summarises its episodes; `bench`
 //! measures throughput.
 
-mod bench;
-mod env_args;
-mod eval;
-mod init;
-mod io;
-mod nets;
-mod stats;
-
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use fmaac_core::ActMode;
 use fmaac_core::nn::ActorArch;
 
-use crate::env_args::EnvArgs;
-use crate::eval::PolicySpec;
+use fmaac_trainer::env_args::EnvArgs;
+use fmaac_trainer::eval::PolicySpec;
+use fmaac_trainer::{bench, eval, init, io};
 
 /// Train, evaluate and benchmark multi-UAV delivery policies (F-MAAC paper).
 #[derive(Parser, Debug)]

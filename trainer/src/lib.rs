@@ -1,0 +1,14 @@
+//! # fmaac-trainer
+//!
+//! The library behind the `trainer` binary: evaluation, benchmarks, policy
+//! I/O and the learners' burn networks. Library code never picks a device;
+//! it takes a `&Device`, and only `main` chooses.
+
+pub mod bench;
+pub mod env_args;
+pub mod eval;
+pub mod init;
+pub mod io;
+pub mod nets;
+pub mod replay;
+pub mod stats;
