@@ -221,7 +221,7 @@ mod tests {
         let mut batch = Batch::default();
         buf.sample(20, true, &mut EnvRng::new(4), &mut batch);
         for b in 0..20 {
-            let t = (batch.obs[b * 3] / 100.0) as f32;
+            let t = batch.obs[b * 3] / 100.0;
             let want = (t - 2.0) / 2f32.sqrt();
             assert!((batch.rewards[b] - want).abs() < 1e-6 && (batch.rewards[20 + b] - want).abs() < 1e-6);
         }
