@@ -93,7 +93,8 @@ pub struct Env {
 }
 
 impl Env {
-    /// Builds the environment after validating `cfg`, reset with seed 0.
+    /// Builds the environment after validating `cfg`, at the start of the
+    /// episode of seed 0.
     pub fn new(cfg: EnvConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let layout = ObsLayout::new(cfg.resolved_radar_slots());
@@ -122,7 +123,7 @@ impl Env {
             before: vec![Vec3::ZERO; n],
             cfg,
         };
-        env.reset(0);
+        env.start_episode();
         Ok(env)
     }
 
@@ -132,6 +133,12 @@ impl Env {
         self.seed = seed;
         self.rng = EnvRng::new(seed);
         self.world = generate(&self.cfg, &mut self.rng);
+        self.start_episode();
+        &self.observations
+    }
+
+    /// Clears the episode state around a freshly generated world.
+    fn start_episode(&mut self) {
         self.contacts.clear();
         self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
         self.driving.reset(&self.world);
@@ -139,7 +146,6 @@ impl Env {
         self.rewards.fill(0.0);
         self.events.clear();
         self.observe();
-        &self.observations
     }
 
     /// Advances every UAV by one step (0.02 s) with one action each.
