@@ -3,18 +3,12 @@
 #![allow(clippy::unwrap_used)]
 
 use fmaac_core::sensors::Scale;
-use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, Policy, RandomPolicy};
+use fmaac_core::{ActMode, Env, EnvConfig, EnvRng, HeuristicPolicy, Policy, RandomPolicy};
 
 fn score(cfg: &EnvConfig, policy: &mut dyn Policy, seed: u64) -> (f32, u32) {
     let mut env = Env::new(cfg.clone()).unwrap();
     env.reset(seed);
-    let layout = *env.layout();
-    let n = cfg.num_agents;
-    let (mut actions, mut probs, mut rng) = (vec![Action::Hover; n], vec![0.0; n * 7], EnvRng::new(seed));
-    while !env.is_done() {
-        policy.act(env.observations(), &layout, ActMode::Greedy, &mut rng, &mut probs, &mut actions);
-        env.step(&actions).unwrap();
-    }
+    fmaac_core::policy::play(&mut env, policy, ActMode::Greedy, &mut EnvRng::new(seed), cfg.episode_len).unwrap();
     (env.metrics().score(), env.metrics().big_delivered)
 }
 

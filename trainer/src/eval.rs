@@ -6,9 +6,7 @@ use std::str::FromStr;
 use anyhow::{Context, Result, bail};
 use fmaac_core::policy_file::EvalSummary;
 use fmaac_core::sensors::Scale;
-use fmaac_core::{
-    ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile, RandomPolicy,
-};
+use fmaac_core::{ActMode, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile, RandomPolicy};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -119,15 +117,8 @@ pub struct EpisodeResult {
 pub fn run_episode(cfg: &EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64) -> Result<EpisodeResult> {
     let mut env = Env::new(cfg.clone())?;
     env.reset(seed);
-    let n = cfg.num_agents;
     let mut rng = EnvRng::new(seed ^ 0x9E37_79B9_7F4A_7C15);
-    let mut actions = vec![Action::Hover; n];
-    let mut probs = vec![0.0; n * Action::COUNT];
-    let layout = *env.layout();
-    while !env.is_done() {
-        policy.act(env.observations(), &layout, mode, &mut rng, &mut probs, &mut actions);
-        env.step(&actions)?;
-    }
+    fmaac_core::policy::play(&mut env, policy, mode, &mut rng, cfg.episode_len)?;
     let m = env.metrics();
     Ok(EpisodeResult {
         seed,

@@ -1,7 +1,7 @@
 //! Flat f32 render buffers that JS reads in place.
 
 use fmaac_core::Env;
-use fmaac_core::params::RAY_LENGTH;
+use fmaac_core::sensors::Ray;
 use fmaac_core::world::{CargoKind, Carrier};
 
 /// Floats per UAV: position (3), velocity (3), holding, motor cut.
@@ -66,13 +66,13 @@ impl Buffers {
         self.rays.clear();
         let layout = env.layout();
         for u in 0..w.uavs.len() {
-            let ray = env.observation(u).map(|o| &o[layout.raycast.range()]).unwrap_or(&[]);
+            let slice = env.observation(u).map(|o| &o[layout.raycast.range()]).unwrap_or(&[]);
             let mut kinds = [0.0; 9];
-            for (r, chunk) in ray.chunks_exact(3).enumerate() {
-                self.rays.push(chunk[2] * RAY_LENGTH);
-                kinds[r] = if chunk[0] > 0.5 {
+            for (k, r) in kinds.iter_mut().zip(Ray::decode(slice)) {
+                self.rays.push(r.distance);
+                *k = if r.building {
                     1.0
-                } else if chunk[1] > 0.5 {
+                } else if r.clear {
                     0.0
                 } else {
                     2.0

@@ -3,7 +3,7 @@
 
 use fmaac_core::policy_file::PolicyFile;
 use fmaac_core::sensors::Scale;
-use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy};
+use fmaac_core::{ActMode, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy};
 
 /// A small fusion policy for 2 UAVs, one of the core crate's golden files.
 pub const GOLDEN_FUSION: &[u8] = include_bytes!("../../core/tests/data/golden-fusion-v1.safetensors");
@@ -21,13 +21,7 @@ pub fn fingerprint(env: &Env) -> Vec<u64> {
 fn play(cfg: EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64, steps: u32) -> Result<Vec<u64>, String> {
     let mut env = Env::new(cfg).map_err(|e| e.to_string())?;
     env.reset(seed);
-    let n = env.config().num_agents;
-    let layout = *env.layout();
-    let (mut actions, mut probs, mut rng) = (vec![Action::Hover; n], vec![0.0; n * 7], EnvRng::new(seed));
-    for _ in 0..steps {
-        policy.act(env.observations(), &layout, mode, &mut rng, &mut probs, &mut actions);
-        env.step(&actions).map_err(|e| e.to_string())?;
-    }
+    fmaac_core::policy::play(&mut env, policy, mode, &mut EnvRng::new(seed), steps).map_err(|e| e.to_string())?;
     Ok(fingerprint(&env))
 }
 

@@ -51,6 +51,28 @@ pub trait Policy {
     }
 }
 
+/// Plays `policy` in `env` from its current state until the episode ends or
+/// `steps` steps have passed, whichever is first.
+pub fn play(
+    env: &mut crate::Env,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    rng: &mut EnvRng,
+    steps: u32,
+) -> Result<(), crate::StepError> {
+    let n = env.config().num_agents;
+    let layout = *env.layout();
+    let (mut actions, mut probs) = (alloc::vec![Action::Hover; n], alloc::vec![0.0; n * Action::COUNT]);
+    for _ in 0..steps {
+        if env.is_done() {
+            break;
+        }
+        policy.act(env.observations(), &layout, mode, rng, &mut probs, &mut actions);
+        env.step(&actions)?;
+    }
+    Ok(())
+}
+
 /// The action that `mode` picks from one UAV's probabilities.
 pub fn choose(p: &[Real], mode: ActMode, rng: &mut EnvRng) -> Action {
     let index = match mode {

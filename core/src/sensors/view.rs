@@ -57,6 +57,14 @@ pub struct ObsView {
     pub destination: Option<Vec3>,
 }
 
+impl Ray {
+    /// Decodes the ray-cast slice of an observation (`[building, nothing,
+    /// fraction]` per ray) into rays.
+    pub fn decode(slice: &[Real]) -> impl Iterator<Item = Ray> + '_ {
+        slice.chunks_exact(3).map(|r| Ray { building: r[0] > 0.5, clear: r[1] > 0.5, distance: r[2] * RAY_LENGTH })
+    }
+}
+
 fn one_hot(x: &[Real]) -> Option<CargoKind> {
     if x[1] > 0.5 {
         Some(CargoKind::Small)
@@ -72,9 +80,8 @@ impl ObsView {
     /// `scale` must be the one the environment observed with.
     pub fn read(&mut self, obs: &[Real], layout: &ObsLayout, scale: &Scale) {
         let p = |x: &[Real]| Vec3::new(x[0], x[1], x[2]) * scale.position;
-        let ray = &obs[layout.raycast.range()];
-        for (slot, r) in self.rays.iter_mut().zip(ray.chunks_exact(3)) {
-            *slot = Ray { building: r[0] > 0.5, clear: r[1] > 0.5, distance: r[2] * RAY_LENGTH };
+        for (slot, r) in self.rays.iter_mut().zip(Ray::decode(&obs[layout.raycast.range()])) {
+            *slot = r;
         }
         let ins = &obs[layout.ins.range()];
         self.position = p(&ins[0..3]);
