@@ -2,3 +2,4 @@
 //! `main` picks one.
 
 pub mod actor;
+pub mod soft_update;
