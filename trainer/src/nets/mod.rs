@@ -2,4 +2,5 @@
 //! `main` picks one.
 
 pub mod actor;
+pub mod attention;
 pub mod soft_update;
