@@ -3,4 +3,5 @@
 
 pub mod actor;
 pub mod attention;
+pub mod dissimilarity;
 pub mod soft_update;
