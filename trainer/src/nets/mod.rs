@@ -2,6 +2,7 @@
 //! `main` picks one.
 
 pub mod actor;
+pub mod advantage;
 pub mod attention;
 pub mod dissimilarity;
 pub mod soft_update;
