@@ -4,5 +4,6 @@
 pub mod actor;
 pub mod advantage;
 pub mod attention;
+pub mod critic;
 pub mod dissimilarity;
 pub mod soft_update;
