@@ -17,6 +17,19 @@ use super::dissimilarity::dissimilarity_weights;
 
 const SLOPE: f64 = 0.01;
 
+/// Which encodings F-MAAC's dissimilarity layer compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dissimilarity {
+    /// No DV layer: MAAC.
+    Off,
+    /// Eq. 16 as written: cosines of the leaky-ReLU outputs SE_j, which
+    /// almost never point apart, so the weights are almost always zero.
+    Paper,
+    /// The same weights from SE_j before its activation, which do point
+    /// apart (the values fed to DV stay the activated SE_j).
+    PreActivation,
+}
+
 /// The critic's sizes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CriticShape {
@@ -28,8 +41,8 @@ pub struct CriticShape {
     pub hidden: usize,
     /// Attention heads (paper: 4); each is `hidden / heads` wide.
     pub heads: usize,
-    /// Add F-MAAC's dissimilarity layer DV.
-    pub dissimilarity: bool,
+    /// F-MAAC's dissimilarity layer DV, and what it compares.
+    pub dissimilarity: Dissimilarity,
 }
 
 /// What one forward pass of the critic gives.
@@ -67,18 +80,15 @@ impl AttentionCritic {
         let (n, h, d) = (shape.agents, shape.hidden, shape.hidden / shape.heads.max(1));
         let lin = |i, o| LinearConfig::new(i, o).init(device);
         let bare = |i, o| LinearConfig::new(i, o).with_bias(false).init(device);
-        let head_in = if shape.dissimilarity { 3 * h } else { 2 * h };
+        let with_dv = shape.dissimilarity != Dissimilarity::Off;
+        let head_in = if with_dv { 3 * h } else { 2 * h };
         Self {
             state_encoders: (0..n).map(|_| lin(shape.obs_dim, h)).collect(),
             state_action_encoders: (0..n).map(|_| lin(shape.obs_dim + Action::COUNT, h)).collect(),
             keys: (0..shape.heads).map(|_| bare(h, d)).collect(),
             queries: (0..shape.heads).map(|_| bare(h, d)).collect(),
             values: (0..shape.heads).map(|_| lin(h, d)).collect(),
-            dv: if shape.dissimilarity {
-                (0..n).map(|_| lin(n.saturating_sub(1).max(1) * h, h)).collect()
-            } else {
-                vec![]
-            },
+            dv: if with_dv { (0..n).map(|_| lin(n.saturating_sub(1).max(1) * h, h)).collect() } else { vec![] },
             q_hidden: (0..n).map(|_| lin(head_in, h)).collect(),
             q_out: (0..n).map(|_| lin(h, Action::COUNT)).collect(),
             shape,
@@ -92,8 +102,8 @@ impl AttentionCritic {
     /// - `q[i]`: `[batch, 7]`
     pub fn forward(&self, obs: &[Tensor<2>], actions: &[Tensor<2>]) -> CriticOut {
         let n = self.shape.agents;
-        let se: Vec<Tensor<2>> =
-            self.state_encoders.iter().zip(obs).map(|(l, o)| leaky_relu(l.forward(o.clone()), SLOPE)).collect();
+        let pre: Vec<Tensor<2>> = self.state_encoders.iter().zip(obs).map(|(l, o)| l.forward(o.clone())).collect();
+        let se: Vec<Tensor<2>> = pre.iter().map(|p| leaky_relu(p.clone(), SLOPE)).collect();
         let sae: Vec<Tensor<2>> = self
             .state_action_encoders
             .iter()
@@ -114,7 +124,11 @@ impl AttentionCritic {
             weights.push(out.weights);
         }
         let x: Tensor<3> = Tensor::cat(heads, 2);
-        let dissimilarity = self.shape.dissimilarity.then(|| dissimilarity_weights(se_all.clone()));
+        let dissimilarity = match self.shape.dissimilarity {
+            Dissimilarity::Off => None,
+            Dissimilarity::Paper => Some(dissimilarity_weights(se_all.clone())),
+            Dissimilarity::PreActivation => Some(dissimilarity_weights(Tensor::stack(pre, 1))),
+        };
         let q = (0..n)
             .map(|i| {
                 let xi = x.clone().narrow(1, i, 1).squeeze_dim::<2>(1);
@@ -149,7 +163,7 @@ mod tests {
     fn q_of_an_agent_ignores_its_own_action_but_not_the_others() {
         let device = Device::flex();
         device.seed(8);
-        for dissimilarity in [false, true] {
+        for dissimilarity in [Dissimilarity::Off, Dissimilarity::Paper, Dissimilarity::PreActivation] {
             let shape = CriticShape { agents: 3, obs_dim: 10, hidden: 16, heads: 4, dissimilarity };
             let critic = AttentionCritic::init(shape, &device);
             let obs: Vec<Tensor<2>> = (0..3).map(|_| Tensor::random([5, 10], Distribution::Default, &device)).collect();
@@ -165,7 +179,24 @@ mod tests {
             let other = theirs.q[0].clone().into_data().try_to_vec::<f32>().unwrap();
             assert_eq!(q0, same, "agent 0's own action is not an input of Q_0");
             assert!(q0.iter().zip(&other).any(|(a, b)| (a - b).abs() > 1e-7), "agent 1's action reaches Q_0");
-            assert_eq!(out.dissimilarity.is_some(), dissimilarity);
+            assert_eq!(out.dissimilarity.is_some(), dissimilarity != Dissimilarity::Off);
         }
+    }
+
+    #[test]
+    fn only_the_pre_activation_variant_carries_dissimilarity() {
+        use crate::nets::dissimilarity::nonzero_fraction;
+        let device = Device::flex();
+        device.seed(9);
+        let fraction = |mode| {
+            let shape = CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode };
+            let critic = AttentionCritic::init(shape, &device);
+            let obs: Vec<Tensor<2>> =
+                (0..5).map(|_| Tensor::random([16, 84], Distribution::Normal(0.0, 1.0), &device)).collect();
+            let acts: Vec<Tensor<2>> = (0..5).map(|a| one_hot(16, a, &device)).collect();
+            nonzero_fraction(critic.forward(&obs, &acts).dissimilarity.unwrap())
+        };
+        assert_eq!(fraction(Dissimilarity::Paper), 0.0);
+        assert!(fraction(Dissimilarity::PreActivation) > 0.2);
     }
 }
