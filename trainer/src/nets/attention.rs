@@ -2,8 +2,8 @@
 //! agents j != i, `w_ij = softmax_j(q_i . k_j / sqrt(d))`, `x_i = sum_j
 //! w_ij v_j`. One head; the critic runs several and concatenates them.
 
+use burn::tensor::Tensor;
 use burn::tensor::activation::softmax;
-use burn::tensor::{Tensor, TensorData};
 
 /// Added to an agent's score for itself, so its weight is zero.
 const MASKED: f32 = -1e9;
@@ -32,9 +32,7 @@ pub fn attend_to_others(queries: Tensor<3>, keys: Tensor<3>, values: Tensor<3>) 
     let [_, n, d] = queries.dims();
     let device = queries.device();
     let logits = queries.matmul(keys.swap_dims(1, 2)).div_scalar((d as f64).sqrt());
-    let mask: Vec<f32> = (0..n * n).map(|k| if k / n == k % n { MASKED } else { 0.0 }).collect();
-    let mask = Tensor::<2>::from_data(TensorData::new(mask, [n, n]), &device).unsqueeze::<3>();
-    let mut weights = softmax(logits.clone() + mask, 2);
+    let mut weights = softmax(logits.clone() + super::pair_matrix(n, MASKED, 0.0, &device), 2);
     if n < 2 {
         weights = weights.zeros_like();
     }
@@ -44,7 +42,7 @@ pub fn attend_to_others(queries: Tensor<3>, keys: Tensor<3>, values: Tensor<3>) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use burn::tensor::Device;
+    use burn::tensor::{Device, TensorData};
 
     fn tensor(v: Vec<f32>, shape: [usize; 3], device: &Device) -> Tensor<3> {
         Tensor::from_data(TensorData::new(v, shape), device)

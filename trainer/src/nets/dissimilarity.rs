@@ -9,7 +9,7 @@
 //! (before the activation, or centred over the batch). This function is
 //! the same for both.
 
-use burn::tensor::{Tensor, TensorData};
+use burn::tensor::Tensor;
 
 /// Added to the norms, as in the paper.
 const EPS: f64 = 1e-8;
@@ -25,9 +25,7 @@ pub fn dissimilarity_weights(encodings: Tensor<3>) -> Tensor<3> {
     let norms = encodings.clone().powf_scalar(2.0).sum_dim(2).sqrt().add_scalar(EPS);
     let unit = encodings / norms;
     let cos = unit.clone().matmul(unit.swap_dims(1, 2));
-    let off_diagonal: Vec<f32> = (0..n * n).map(|k| if k / n == k % n { 0.0 } else { 1.0 }).collect();
-    let off_diagonal = Tensor::<2>::from_data(TensorData::new(off_diagonal, [n, n]), &device).unsqueeze::<3>();
-    cos.neg().clamp_min(0.0) * off_diagonal
+    cos.neg().clamp_min(0.0) * super::pair_matrix(n, 0.0, 1.0, &device)
 }
 
 /// The fraction of non-zero off-diagonal weights, the figure the trainer
@@ -42,7 +40,7 @@ pub fn nonzero_fraction(weights: Tensor<3>) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use burn::tensor::Device;
+    use burn::tensor::{Device, TensorData};
 
     fn weights(v: Vec<f32>, shape: [usize; 3]) -> Vec<f32> {
         let device = Device::flex();
