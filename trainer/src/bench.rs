@@ -202,3 +202,84 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
         speedup_vs_burn: on_burn / kernel,
     })
 }
+
+/// Result of `trainer bench update`.
+#[derive(Clone, Debug, Serialize)]
+pub struct UpdateBench {
+    /// `maac` or `fmaac`.
+    pub algo: String,
+    /// Agents.
+    pub agents: usize,
+    /// Floats per observation.
+    pub obs_dim: usize,
+    /// Minibatch size.
+    pub batch: usize,
+    /// Updates timed (after warm-up).
+    pub updates: usize,
+    /// Median milliseconds per update (critic, all actors, targets).
+    pub ms_per_update: f64,
+    /// Fastest update (ms).
+    pub min_ms: f64,
+    /// Slowest update (ms).
+    pub max_ms: f64,
+}
+
+/// Transitions of random play on `cfg`, to sample minibatches from.
+pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<crate::replay::ReplayBuffer> {
+    let mut env = Env::new(cfg.clone())?;
+    let n = cfg.num_agents;
+    let layout = *env.layout();
+    let mut buffer = crate::replay::ReplayBuffer::new(n, layout.len(), transitions);
+    let mut rng = EnvRng::new(seed);
+    let (mut actions, mut probs) = (vec![Action::Hover; n], vec![0.0; n * Action::COUNT]);
+    let mut episode = seed;
+    for _ in 0..transitions {
+        if env.is_done() {
+            episode += 1;
+            env.reset(episode);
+        }
+        let before = env.observations().to_vec();
+        RandomPolicy.act(&before, &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
+        let indices: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
+        let s = env.step(&actions)?;
+        buffer.push(&before, &indices, s.rewards, s.observations, false);
+    }
+    Ok(buffer)
+}
+
+/// Times `updates` MAAC / F-MAAC updates at `agents` agents and `batch`
+/// samples on `device`.
+pub fn update(
+    hyper: crate::maac::MaacHyper,
+    algo: &str,
+    cfg: &EnvConfig,
+    batch: usize,
+    updates: usize,
+    device: &burn::tensor::Device,
+) -> Result<UpdateBench> {
+    let buffer = random_replay(cfg, 4 * batch, 7)?;
+    let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
+    let mut learner = crate::maac::Maac::new(hyper, layout, cfg.num_agents, 3, device)?;
+    let mut rng = EnvRng::new(11);
+    let mut b = crate::replay::Batch::default();
+    let mut times = Vec::with_capacity(updates);
+    for k in 0..updates + 2 {
+        buffer.sample(batch, true, &mut rng, &mut b);
+        let start = Instant::now();
+        std::hint::black_box(learner.update(&b, &mut rng));
+        if k >= 2 {
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let s = crate::stats::Summary::of(&times);
+    Ok(UpdateBench {
+        algo: algo.into(),
+        agents: cfg.num_agents,
+        obs_dim: layout.len(),
+        batch,
+        updates,
+        ms_per_update: s.median,
+        min_ms: s.min,
+        max_ms: s.max,
+    })
+}

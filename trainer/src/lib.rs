@@ -9,6 +9,8 @@ pub mod env_args;
 pub mod eval;
 pub mod init;
 pub mod io;
+pub mod maac;
 pub mod nets;
 pub mod replay;
 pub mod stats;
+pub mod train;

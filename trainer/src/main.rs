@@ -5,12 +5,19 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use fmaac_core::ActMode;
 use fmaac_core::nn::ActorArch;
+use fmaac_core::{ActMode, ObsScaling};
 
 use fmaac_trainer::env_args::EnvArgs;
 use fmaac_trainer::eval::PolicySpec;
+use fmaac_trainer::nets::critic::Dissimilarity;
+use fmaac_trainer::train::{self, Algo, RunOptions, TrainConfig};
 use fmaac_trainer::{bench, eval, init, io};
+
+/// mimalloc keeps freed tensor buffers for reuse; the system allocator
+/// hands them back to the kernel and pays page faults on the next update.
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Train, evaluate and benchmark multi-UAV delivery policies (F-MAAC paper).
 #[derive(Parser, Debug)]
@@ -22,6 +29,9 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Train MAAC or F-MAAC: a run folder with the resolved config, a
+    /// per-episode metrics log, checkpoints and the policy file.
+    Train(Box<TrainArgs>),
     /// Evaluate a policy: episode metrics (Score, movement, collisions,
     /// Score per 1000 m), as a table or JSON.
     Eval(EvalArgs),
@@ -48,6 +58,138 @@ enum Command {
         /// The policy file.
         policy: std::path::PathBuf,
     },
+}
+
+#[derive(clap::Args, Debug)]
+struct TrainArgs {
+    /// The learner.
+    #[arg(long, value_enum, default_value_t = Algo::Fmaac)]
+    algo: Algo,
+    /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
+    /// policy.safetensors.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Continue the run in --out from its last checkpoint, with its own
+    /// config (only --episodes may change it).
+    #[arg(long)]
+    resume: bool,
+    /// Episodes to train in total [default: 20000].
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Steps per training episode [default: 1000].
+    #[arg(long)]
+    episode_len: Option<u32>,
+    /// Seed of the run [default: 1].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Environments stepped together [default: 1; the reference MAAC: 12].
+    #[arg(long)]
+    envs: Option<usize>,
+    /// Environment steps between update cycles [default: 250].
+    #[arg(long)]
+    steps_per_update: Option<usize>,
+    /// Updates per cycle [default: 2].
+    #[arg(long)]
+    updates_per_cycle: Option<usize>,
+    /// Minibatch size [default: 1024].
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Replay capacity [default: 1000000].
+    #[arg(long)]
+    buffer: Option<usize>,
+    /// Episodes between checkpoints [default: 25].
+    #[arg(long)]
+    checkpoint_every: Option<u64>,
+    /// F-MAAC's dissimilarity layer: eq. 16 as written (`paper`), on
+    /// encodings before the activation (`pre-activation`), or `off`
+    /// [default: pre-activation for fmaac, off for maac].
+    #[arg(long, value_enum)]
+    dissimilarity: Option<Dissimilarity>,
+    /// Discount [default: 0.99].
+    #[arg(long)]
+    gamma: Option<f64>,
+    /// Soft-update rate [default: 0.001].
+    #[arg(long)]
+    tau: Option<f64>,
+    /// Critic learning rate [default: 0.001].
+    #[arg(long)]
+    lr_critic: Option<f64>,
+    /// Actor learning rate [default: 0.001].
+    #[arg(long)]
+    lr_actor: Option<f64>,
+    /// Reward scale (alpha = 1 / scale) [default: 100].
+    #[arg(long)]
+    reward_scale: Option<f64>,
+    /// Critic width [default: 128].
+    #[arg(long)]
+    hidden: Option<usize>,
+    /// Attention heads [default: 4].
+    #[arg(long)]
+    heads: Option<usize>,
+    /// Sample rewards as they are instead of normalised by the buffer's
+    /// mean and std.
+    #[arg(long)]
+    raw_rewards: bool,
+    /// Observations in world units instead of scaled (the default scales
+    /// them, standing in for the reference's input batch norm).
+    #[arg(long)]
+    raw_obs: bool,
+    /// Where the networks train: `cpu` (burn's flex backend).
+    #[arg(long, default_value = "cpu")]
+    device: String,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    env: EnvArgs,
+}
+
+impl TrainArgs {
+    /// The paper's config for the algorithm, with every flag applied.
+    fn config(&self) -> Result<TrainConfig> {
+        let mut c = TrainConfig::paper(self.algo);
+        let mut env = self.env.resolve(self.episode_len)?;
+        if self.env.config.is_none() {
+            env.obs_scaling = if self.raw_obs { ObsScaling::Raw } else { ObsScaling::Scaled };
+        } else if self.raw_obs {
+            env.obs_scaling = ObsScaling::Raw;
+        }
+        c.env = env;
+        macro_rules! set {
+            ($($field:ident).+ <- $flag:ident) => {
+                if let Some(v) = self.$flag {
+                    c.$($field).+ = v;
+                }
+            };
+        }
+        set!(episodes <- episodes);
+        set!(seed <- seed);
+        set!(envs <- envs);
+        set!(steps_per_update <- steps_per_update);
+        set!(updates_per_cycle <- updates_per_cycle);
+        set!(batch <- batch);
+        set!(buffer <- buffer);
+        set!(checkpoint_every <- checkpoint_every);
+        set!(hyper.dissimilarity <- dissimilarity);
+        set!(hyper.gamma <- gamma);
+        set!(hyper.tau <- tau);
+        set!(hyper.lr_critic <- lr_critic);
+        set!(hyper.lr_actor <- lr_actor);
+        set!(hyper.reward_scale <- reward_scale);
+        set!(hyper.hidden <- hidden);
+        set!(hyper.heads <- heads);
+        c.normalise_rewards = !self.raw_rewards;
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// The burn device of a `--device` name.
+fn device_of(name: &str) -> Result<burn::tensor::Device> {
+    match name {
+        "cpu" | "flex" => Ok(burn::tensor::Device::flex()),
+        other => anyhow::bail!("unknown --device {other:?}; this build trains on `cpu`"),
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -116,6 +258,24 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// One learner update (critic, all actors, targets) at the paper's
+    /// shapes: 5 agents, 84-float observations, batch 1024.
+    Update {
+        /// The learner.
+        #[arg(long, value_enum, default_value_t = Algo::Maac)]
+        algo: Algo,
+        /// Minibatch size.
+        #[arg(long, default_value_t = 1024)]
+        batch: usize,
+        /// Updates to time.
+        #[arg(long, default_value_t = 20)]
+        updates: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        env: EnvArgs,
+    },
 }
 
 /// The architecture of a name, and the algorithm it belongs to.
@@ -128,6 +288,22 @@ fn arch_of(arch: ArchName) -> (ActorArch, &'static str) {
 
 fn main() -> Result<()> {
     match Cli::parse().command {
+        Command::Train(a) => {
+            let device = device_of(&a.device)?;
+            let cfg = a.config()?;
+            let opts = RunOptions { resume: a.resume, progress: !a.quiet, device };
+            let summary = train::train(&a.out, cfg, a.episodes, &opts)?;
+            eprintln!(
+                "trained {} episodes ({} env steps, {} updates) in {:.0} s; {:.0} env steps/s this session; recent mean episode reward {:.3}\npolicy: {}",
+                summary.episodes,
+                summary.env_steps,
+                summary.updates,
+                summary.wall_seconds,
+                summary.env_steps_per_sec,
+                summary.recent_mean_reward,
+                summary.policy.display()
+            );
+        }
         Command::Eval(a) => {
             let policy = a.policy.load()?;
             let cfg = policy.adapt(a.env.resolve(Some(a.steps))?)?;
@@ -167,6 +343,24 @@ fn main() -> Result<()> {
                     b.speedup_vs_baseline,
                     b.burn_micros_per_forward,
                     b.speedup_vs_burn
+                );
+            }
+        }
+        Command::Bench(BenchCommand::Update { algo, batch, updates, json, env }) => {
+            let b = bench::update(
+                algo.hyper(),
+                algo.name(),
+                &env.resolve(None)?,
+                batch,
+                updates,
+                &burn::tensor::Device::flex(),
+            )?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b)?);
+            } else {
+                println!(
+                    "update {}: {} agents, {}-float observations, batch {}\nms_per_update {:.1}\nmin_ms {:.1}\nmax_ms {:.1}",
+                    b.algo, b.agents, b.obs_dim, b.batch, b.ms_per_update, b.min_ms, b.max_ms
                 );
             }
         }

@@ -12,13 +12,15 @@ use burn::tensor::activation::leaky_relu;
 use burn::tensor::{Device, Tensor};
 use fmaac_core::Action;
 
+use super::agent_linear::AgentLinear;
 use super::attention::attend_to_others;
 use super::dissimilarity::dissimilarity_weights;
 
 const SLOPE: f64 = 0.01;
 
 /// Which encodings F-MAAC's dissimilarity layer compares.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum Dissimilarity {
     /// No DV layer: MAAC.
     Off,
@@ -48,105 +50,132 @@ pub struct CriticShape {
 /// What one forward pass of the critic gives.
 #[derive(Clone, Debug)]
 pub struct CriticOut {
-    /// Per agent, Q for each of its actions, `[batch, 7]`.
-    pub q: Vec<Tensor<2>>,
-    /// Per head, the attention scores, `[batch, agents, agents]` (for the
-    /// regulariser).
-    pub logits: Vec<Tensor<3>>,
-    /// Per head, the attention weights.
-    pub weights: Vec<Tensor<3>>,
-    /// The dissimilarity weights, when the layer is on.
+    /// Q for each action of each agent, `[agents, batch, 7]`.
+    pub q: Tensor<3>,
+    /// The attention scores before masking, `[batch * heads, agents,
+    /// agents]` (for the regulariser).
+    pub logits: Tensor<3>,
+    /// The attention weights, same shape.
+    pub weights: Tensor<3>,
+    /// The dissimilarity weights d_ij, `[batch, agents, agents]`, when the
+    /// layer is on.
     pub dissimilarity: Option<Tensor<3>>,
 }
 
 /// The attention critic.
+///
+/// Per-agent layers are [`AgentLinear`]s over agent-major activations
+/// `[agents, batch, .]`; the heads' keys, queries and values are each one
+/// `128 -> heads x 32` layer, split into heads afterwards (the same
+/// function as one small layer per head). Layers whose input the paper
+/// writes as a concatenation hold one weight block per part instead, which
+/// is the same product without the copy: SAE_i = o_i W_o + onehot(a_i) W_a
+/// + b, and the Q head's hidden layer = SE_i W_se + x_i W_x (+ DV_i W_dv)
+/// + b.
 #[derive(Module, Debug)]
 pub struct AttentionCritic {
-    state_encoders: Vec<Linear>,
-    state_action_encoders: Vec<Linear>,
-    keys: Vec<Linear>,
-    queries: Vec<Linear>,
-    values: Vec<Linear>,
-    dv: Vec<Linear>,
-    q_hidden: Vec<Linear>,
-    q_out: Vec<Linear>,
+    state_encoder: AgentLinear,
+    sae_obs: AgentLinear,
+    sae_action: AgentLinear,
+    keys: Linear,
+    queries: Linear,
+    values: Linear,
+    dv: Option<AgentLinear>,
+    hidden_se: AgentLinear,
+    hidden_x: AgentLinear,
+    hidden_dv: Option<AgentLinear>,
+    q_out: AgentLinear,
     #[module(skip)]
     shape: CriticShape,
 }
 
 impl AttentionCritic {
-    /// A freshly initialised critic.
+    /// A freshly initialised critic (every layer uniform in ±1/sqrt(fan
+    /// in), fan in counted over the whole concatenated input).
     pub fn init(shape: CriticShape, device: &Device) -> Self {
-        let (n, h, d) = (shape.agents, shape.hidden, shape.hidden / shape.heads.max(1));
-        let lin = |i, o| LinearConfig::new(i, o).init(device);
+        let (n, h, o) = (shape.agents, shape.hidden, shape.obs_dim);
         let bare = |i, o| LinearConfig::new(i, o).with_bias(false).init(device);
         let with_dv = shape.dissimilarity != Dissimilarity::Off;
         let head_in = if with_dv { 3 * h } else { 2 * h };
+        let sae_in = o + Action::COUNT;
+        let others = n.saturating_sub(1).max(1) * h;
         Self {
-            state_encoders: (0..n).map(|_| lin(shape.obs_dim, h)).collect(),
-            state_action_encoders: (0..n).map(|_| lin(shape.obs_dim + Action::COUNT, h)).collect(),
-            keys: (0..shape.heads).map(|_| bare(h, d)).collect(),
-            queries: (0..shape.heads).map(|_| bare(h, d)).collect(),
-            values: (0..shape.heads).map(|_| lin(h, d)).collect(),
-            dv: if with_dv { (0..n).map(|_| lin(n.saturating_sub(1).max(1) * h, h)).collect() } else { vec![] },
-            q_hidden: (0..n).map(|_| lin(head_in, h)).collect(),
-            q_out: (0..n).map(|_| lin(h, Action::COUNT)).collect(),
+            state_encoder: AgentLinear::init(n, o, h, o, true, device),
+            sae_obs: AgentLinear::init(n, o, h, sae_in, true, device),
+            sae_action: AgentLinear::init(n, Action::COUNT, h, sae_in, false, device),
+            keys: bare(h, h),
+            queries: bare(h, h),
+            values: LinearConfig::new(h, h).init(device),
+            // One input block per agent j; agent i's own block always sees
+            // d_ii = 0, so DV_i is eq. 16's Linear over the others exactly.
+            dv: with_dv.then(|| AgentLinear::init(n, n * h, h, others, true, device)),
+            hidden_se: AgentLinear::init(n, h, h, head_in, true, device),
+            hidden_x: AgentLinear::init(n, h, h, head_in, false, device),
+            hidden_dv: with_dv.then(|| AgentLinear::init(n, h, h, head_in, false, device)),
+            q_out: AgentLinear::init(n, h, Action::COUNT, h, true, device),
             shape,
         }
     }
 
-    /// Q values of every agent.
+    /// The parts every agent's loss reaches (keys, queries, values and, as
+    /// in the reference, the state-action encoders), whose gradients MAAC
+    /// scales by 1/N.
+    pub fn shared_parts(&self) -> (&Linear, &Linear, &Linear, &AgentLinear, &AgentLinear) {
+        (&self.keys, &self.queries, &self.values, &self.sae_obs, &self.sae_action)
+    }
+
+    /// The sizes this critic was built with.
+    pub fn shape(&self) -> CriticShape {
+        self.shape
+    }
+
+    /// Q values of every agent for every one of its actions.
     ///
     /// # Shapes
-    /// - `obs[i]`: `[batch, obs_dim]`, `actions[i]`: `[batch, 7]` (one-hot)
-    /// - `q[i]`: `[batch, 7]`
-    pub fn forward(&self, obs: &[Tensor<2>], actions: &[Tensor<2>]) -> CriticOut {
-        let n = self.shape.agents;
-        let pre: Vec<Tensor<2>> = self.state_encoders.iter().zip(obs).map(|(l, o)| l.forward(o.clone())).collect();
-        let se: Vec<Tensor<2>> = pre.iter().map(|p| leaky_relu(p.clone(), SLOPE)).collect();
-        let sae: Vec<Tensor<2>> = self
-            .state_action_encoders
-            .iter()
-            .zip(obs.iter().zip(actions))
-            .map(|(l, (o, a))| leaky_relu(l.forward(Tensor::cat(vec![o.clone(), a.clone()], 1)), SLOPE))
-            .collect();
-        let se_all: Tensor<3> = Tensor::stack(se.clone(), 1);
-        let sae_all: Tensor<3> = Tensor::stack(sae, 1);
-        let (mut heads, mut logits, mut weights) = (Vec::new(), Vec::new(), Vec::new());
-        for ((k, q), v) in self.keys.iter().zip(&self.queries).zip(&self.values) {
-            let out = attend_to_others(
-                q.forward(se_all.clone()),
-                k.forward(sae_all.clone()),
-                leaky_relu(v.forward(sae_all.clone()), SLOPE),
-            );
-            heads.push(out.values);
-            logits.push(out.logits);
-            weights.push(out.weights);
-        }
-        let x: Tensor<3> = Tensor::cat(heads, 2);
+    /// - `obs`: `[agents, batch, obs_dim]`, `actions`: `[agents, batch, 7]`
+    ///   (one-hot)
+    /// - `q`: `[agents, batch, 7]`
+    pub fn forward(&self, obs: Tensor<3>, actions: Tensor<3>) -> CriticOut {
+        let [n, b, _] = obs.dims();
+        let (h, heads) = (self.shape.hidden, self.shape.heads);
+        let d = h / heads;
+        let pre = self.state_encoder.forward(obs.clone());
+        let se = leaky_relu(pre.clone(), SLOPE);
+        let sae = leaky_relu(self.sae_obs.forward(obs) + self.sae_action.forward(actions), SLOPE);
+        // [agents, batch, heads x d] -> [batch x heads, agents, d].
+        let split = |t: Tensor<3>| t.reshape([n, b, heads, d]).permute([1, 2, 0, 3]).reshape([b * heads, n, d]);
+        let att = attend_to_others(
+            split(self.queries.forward(se.clone())),
+            split(self.keys.forward(sae.clone())),
+            split(leaky_relu(self.values.forward(sae), SLOPE)),
+        );
+        let x = att.values.reshape([b, heads, n, d]).permute([2, 0, 1, 3]).reshape([n, b, h]);
+        let mut hidden = self.hidden_se.forward(se.clone()) + self.hidden_x.forward(x);
         let dissimilarity = match self.shape.dissimilarity {
             Dissimilarity::Off => None,
-            Dissimilarity::Paper => Some(dissimilarity_weights(se_all.clone())),
-            Dissimilarity::PreActivation => Some(dissimilarity_weights(Tensor::stack(pre, 1))),
+            Dissimilarity::Paper => Some(dissimilarity_weights(se.clone().swap_dims(0, 1))),
+            Dissimilarity::PreActivation => Some(dissimilarity_weights(pre.swap_dims(0, 1))),
         };
-        let q = (0..n)
-            .map(|i| {
-                let xi = x.clone().narrow(1, i, 1).squeeze_dim::<2>(1);
-                let mut input = vec![se[i].clone(), xi];
-                if let Some(d) = &dissimilarity {
-                    // DV_i = Linear(concat over j != i of d_ij SE_j) (eq. 16).
-                    let weighted: Vec<Tensor<2>> = (0..n)
-                        .filter(|&j| j != i)
-                        .map(|j| se[j].clone() * d.clone().narrow(1, i, 1).narrow(2, j, 1).squeeze_dim::<2>(1))
-                        .collect();
-                    let cat = if weighted.is_empty() { se[i].clone().zeros_like() } else { Tensor::cat(weighted, 1) };
-                    input.push(self.dv[i].forward(cat));
-                }
-                self.q_out[i].forward(leaky_relu(self.q_hidden[i].forward(Tensor::cat(input, 1)), SLOPE))
-            })
-            .collect();
-        CriticOut { q, logits, weights, dissimilarity }
+        if let (Some(w), Some(dv), Some(hidden_dv)) = (&dissimilarity, &self.dv, &self.hidden_dv) {
+            // DV_i = Linear_i(concat_j d_ij SE_j) (eq. 16), all i at once:
+            // [i, j, batch, 1] x [1, j, batch, h] -> [i, batch, j x h].
+            let dij = w.clone().permute([1, 2, 0]).reshape([n, n, b, 1]);
+            let weighted = (dij * se.reshape([1, n, b, h])).permute([0, 2, 1, 3]).reshape([n, b, n * h]);
+            hidden = hidden + hidden_dv.forward(dv.forward(weighted));
+        }
+        let q = self.q_out.forward(leaky_relu(hidden, SLOPE));
+        CriticOut { q, logits: att.logits, weights: att.weights, dissimilarity }
     }
+}
+
+/// MAAC's attention regulariser: per agent i and head, the mean square of
+/// the scores over the other agents, summed over agents and heads (the
+/// reference adds one such term per agent). `logits` as in [`CriticOut`];
+/// scaled by the caller.
+pub fn attention_regulariser(logits: Tensor<3>, batch: usize) -> Tensor<1> {
+    let [_, n, _] = logits.dims();
+    let others = super::pair_matrix(n, 0.0, 1.0, &logits.device());
+    (logits.square() * others).sum().div_scalar((batch * n.saturating_sub(1).max(1)) as f64)
 }
 
 #[cfg(test)]
@@ -154,9 +183,15 @@ mod tests {
     use super::*;
     use burn::tensor::{Distribution, TensorData};
 
-    fn one_hot(batch: usize, a: usize, device: &Device) -> Tensor<2> {
-        let v: Vec<f32> = (0..batch * 7).map(|k| if k % 7 == a { 1.0 } else { 0.0 }).collect();
-        Tensor::from_data(TensorData::new(v, [batch, 7]), device)
+    /// One-hot actions `[agents, batch, 7]`, agent i taking `acts[i]`.
+    fn one_hot(batch: usize, acts: &[usize], device: &Device) -> Tensor<3> {
+        let v: Vec<f32> =
+            acts.iter().flat_map(|&a| (0..batch * 7).map(move |k| if k % 7 == a { 1.0 } else { 0.0 })).collect();
+        Tensor::from_data(TensorData::new(v, [acts.len(), batch, 7]), device)
+    }
+
+    fn agent_q(out: &CriticOut, i: usize) -> Vec<f32> {
+        out.q.clone().narrow(0, i, 1).into_data().try_to_vec::<f32>().unwrap()
     }
 
     #[test]
@@ -166,21 +201,30 @@ mod tests {
         for dissimilarity in [Dissimilarity::Off, Dissimilarity::Paper, Dissimilarity::PreActivation] {
             let shape = CriticShape { agents: 3, obs_dim: 10, hidden: 16, heads: 4, dissimilarity };
             let critic = AttentionCritic::init(shape, &device);
-            let obs: Vec<Tensor<2>> = (0..3).map(|_| Tensor::random([5, 10], Distribution::Default, &device)).collect();
-            let base = vec![one_hot(5, 0, &device), one_hot(5, 1, &device), one_hot(5, 2, &device)];
-            let out = critic.forward(&obs, &base);
-            assert_eq!(out.q.len(), 3);
-            assert_eq!(out.q[0].dims(), [5, 7]);
-            assert_eq!((out.logits.len(), out.weights[0].dims()), (4, [5, 3, 3]));
-            let q0 = out.q[0].clone().into_data().try_to_vec::<f32>().unwrap();
-            let mine = critic.forward(&obs, &[one_hot(5, 6, &device), base[1].clone(), base[2].clone()]);
-            let theirs = critic.forward(&obs, &[base[0].clone(), one_hot(5, 4, &device), base[2].clone()]);
-            let same = mine.q[0].clone().into_data().try_to_vec::<f32>().unwrap();
-            let other = theirs.q[0].clone().into_data().try_to_vec::<f32>().unwrap();
-            assert_eq!(q0, same, "agent 0's own action is not an input of Q_0");
-            assert!(q0.iter().zip(&other).any(|(a, b)| (a - b).abs() > 1e-7), "agent 1's action reaches Q_0");
+            let obs = Tensor::<3>::random([3, 5, 10], Distribution::Default, &device);
+            let out = critic.forward(obs.clone(), one_hot(5, &[0, 1, 2], &device));
+            assert_eq!(out.q.dims(), [3, 5, 7]);
+            assert_eq!(out.weights.dims(), [5 * 4, 3, 3]);
+            let mine = critic.forward(obs.clone(), one_hot(5, &[6, 1, 2], &device));
+            let theirs = critic.forward(obs, one_hot(5, &[0, 4, 2], &device));
+            assert_eq!(agent_q(&out, 0), agent_q(&mine, 0), "agent 0's own action is not an input of Q_0");
+            let moved = agent_q(&out, 0).iter().zip(&agent_q(&theirs, 0)).any(|(a, b)| (a - b).abs() > 1e-7);
+            assert!(moved, "agent 1's action reaches Q_0");
             assert_eq!(out.dissimilarity.is_some(), dissimilarity != Dissimilarity::Off);
         }
+    }
+
+    #[test]
+    fn the_regulariser_skips_each_agents_score_for_itself() {
+        let device = Device::flex();
+        // Batch 1, 2 heads, 2 agents: off-diagonal scores 1 and 3, diagonal 100.
+        let l = Tensor::<3>::from_data(
+            TensorData::new(vec![100.0f32, 1.0, 3.0, 100.0, 100.0, 1.0, 3.0, 100.0], [2, 2, 2]),
+            &device,
+        );
+        // Agent 0: mean(1^2) = 1; agent 1: mean(3^2) = 9; two heads alike.
+        let r = attention_regulariser(l, 1).into_scalar::<f32>();
+        assert!((r - 20.0).abs() < 1e-5, "{r}");
     }
 
     #[test]
@@ -191,10 +235,8 @@ mod tests {
         let fraction = |mode| {
             let shape = CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode };
             let critic = AttentionCritic::init(shape, &device);
-            let obs: Vec<Tensor<2>> =
-                (0..5).map(|_| Tensor::random([16, 84], Distribution::Normal(0.0, 1.0), &device)).collect();
-            let acts: Vec<Tensor<2>> = (0..5).map(|a| one_hot(16, a, &device)).collect();
-            nonzero_fraction(critic.forward(&obs, &acts).dissimilarity.unwrap())
+            let obs = Tensor::<3>::random([5, 16, 84], Distribution::Normal(0.0, 1.0), &device);
+            nonzero_fraction(critic.forward(obs, one_hot(16, &[0, 1, 2, 3, 4], &device)).dissimilarity.unwrap())
         };
         assert_eq!(fraction(Dissimilarity::Paper), 0.0);
         assert!(fraction(Dissimilarity::PreActivation) > 0.2);

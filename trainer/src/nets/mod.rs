@@ -3,9 +3,12 @@
 
 pub mod actor;
 pub mod advantage;
+pub mod agent_linear;
 pub mod attention;
 pub mod critic;
 pub mod dissimilarity;
+pub mod grads;
+pub mod snapshot;
 pub mod soft_update;
 
 use burn::tensor::{Device, Tensor, TensorData};

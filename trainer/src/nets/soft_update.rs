@@ -12,7 +12,8 @@ struct Collect(Vec<Tensor<1>>);
 
 impl ModuleVisitor for Collect {
     fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        let t = param.val();
+        // Off the graph: targets are plain modules, the online ones train.
+        let t = param.val().inner();
         let n = t.dims().iter().product::<usize>();
         self.0.push(t.reshape([n]));
     }

@@ -1,0 +1,451 @@
+//! The MAAC learner (Iqbal & Sha, 2019) and F-MAAC, which is MAAC with the
+//! sensor-fusion actor and the critic's dissimilarity layer.
+//!
+//! One [`Maac::update`] is one minibatch step of the reference code:
+//! 1. critic: `sum_i MSE(Q_i(o, a), y_i)` + attention regulariser, with
+//!    `y_i = r_i + gamma Q'_i(o', a') - alpha log pi'_i(a'_i)`, a' sampled
+//!    from the target actors, `alpha = 1 / reward_scale`; the shared parts'
+//!    gradients scaled by 1/N, the total norm clipped at 10 N, Adam.
+//! 2. actors: actions re-sampled from the current actors, the baseline
+//!    `b_i = sum_a pi_i(a) Q_i(o, a)` from the updated critic, `loss_i =
+//!    mean(log pi_i(a_i) stopgrad(alpha log pi_i(a_i) - A_i))` + 1e-3
+//!    mean(logits^2); each actor's norm clipped at 0.5, Adam.
+//! 3. soft target updates of the critic and every actor.
+//!
+//! Episodes end by their time limit only, which is not a terminal state,
+//! so targets always bootstrap (the reference's particle tasks have no
+//! terminal states either); the batch's done flags are honoured all the
+//! same.
+//!
+//! All sampling uses the caller's [`EnvRng`], so an update is a pure
+//! function of the learner's state, the batch and that stream.
+
+use anyhow::{Result, bail};
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, decay::WeightDecayConfig};
+use burn::tensor::activation::log_softmax;
+use burn::tensor::{Bytes, Device, Tensor, TensorData};
+use fmaac_core::nn::ActorArch;
+use fmaac_core::{Action, EnvRng, ObsLayout};
+
+use crate::nets::actor::ActorNet;
+use crate::nets::advantage::advantage;
+use crate::nets::critic::{AttentionCritic, CriticShape, Dissimilarity, attention_regulariser};
+use crate::nets::dissimilarity::nonzero_fraction;
+use crate::nets::grads;
+use crate::nets::snapshot::{self, SavedParam};
+use crate::nets::soft_update::soft_update;
+use crate::replay::Batch;
+
+/// MAAC's hyperparameters (spec: algorithms.md; paper Table 5).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaacHyper {
+    /// The actors' architecture (MAAC: MLP; F-MAAC: sensor fusion).
+    pub actor: ActorArch,
+    /// The critic's dissimilarity layer (MAAC: off).
+    pub dissimilarity: Dissimilarity,
+    /// Critic width (128).
+    pub hidden: usize,
+    /// Attention heads (4).
+    pub heads: usize,
+    /// Discount (0.99).
+    pub gamma: f64,
+    /// Soft-update rate (0.001).
+    pub tau: f64,
+    /// Critic learning rate (0.001).
+    pub lr_critic: f64,
+    /// Actor learning rate (0.001).
+    pub lr_actor: f64,
+    /// Reward scale; the entropy weight alpha is its inverse (100).
+    pub reward_scale: f64,
+    /// The critic's Adam weight decay (0.001).
+    pub critic_weight_decay: f64,
+    /// Weight of the attention regulariser (0.001).
+    pub attention_reg: f64,
+    /// Weight of the actors' logit regulariser (0.001).
+    pub logit_reg: f64,
+    /// The critic's gradient norm limit per agent (10, times N).
+    pub critic_clip_per_agent: f64,
+    /// Each actor's gradient norm limit (0.5).
+    pub actor_clip: f64,
+}
+
+impl MaacHyper {
+    /// MAAC as the paper trains it.
+    pub fn maac() -> Self {
+        Self {
+            actor: ActorArch::maac(),
+            dissimilarity: Dissimilarity::Off,
+            hidden: 128,
+            heads: 4,
+            gamma: 0.99,
+            tau: 0.001,
+            lr_critic: 0.001,
+            lr_actor: 0.001,
+            reward_scale: 100.0,
+            critic_weight_decay: 0.001,
+            attention_reg: 0.001,
+            logit_reg: 0.001,
+            critic_clip_per_agent: 10.0,
+            actor_clip: 0.5,
+        }
+    }
+
+    /// F-MAAC: the fusion actor and the dissimilarity layer (the variant on
+    /// pre-activation encodings, since eq. 16 as written passes no signal).
+    pub fn fmaac() -> Self {
+        Self { actor: ActorArch::fusion(), dissimilarity: Dissimilarity::PreActivation, ..Self::maac() }
+    }
+
+    /// Rejects settings that cannot train, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.hidden == 0 || self.heads == 0 || !self.hidden.is_multiple_of(self.heads) {
+            bail!("hidden ({}) must be a positive multiple of heads ({})", self.hidden, self.heads);
+        }
+        for (name, v) in [("gamma", self.gamma), ("tau", self.tau)] {
+            if !(0.0..=1.0).contains(&v) {
+                bail!("{name} must be in [0, 1], got {v}");
+            }
+        }
+        for (name, v) in [
+            ("lr_critic", self.lr_critic),
+            ("lr_actor", self.lr_actor),
+            ("reward_scale", self.reward_scale),
+            ("critic_clip_per_agent", self.critic_clip_per_agent),
+            ("actor_clip", self.actor_clip),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{name} must be positive, got {v}");
+            }
+        }
+        for (name, v) in [
+            ("critic_weight_decay", self.critic_weight_decay),
+            ("attention_reg", self.attention_reg),
+            ("logit_reg", self.logit_reg),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                bail!("{name} must be zero or positive, got {v}");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one update measured, for the training log.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UpdateStats {
+    /// The critic's loss (MSE summed over agents, with the regulariser).
+    pub critic_loss: f64,
+    /// The actors' loss, averaged over agents.
+    pub actor_loss: f64,
+    /// Mean entropy of the actors' policies on the batch (nats).
+    pub policy_entropy: f64,
+    /// Mean entropy of the critic's attention over the other agents (nats).
+    pub attention_entropy: f64,
+    /// Fraction of non-zero dissimilarity weights (F-MAAC only).
+    pub dissimilarity_nonzero: Option<f64>,
+    /// The critic's gradient norm before clipping.
+    pub critic_grad_norm: f64,
+}
+
+/// Everything a checkpoint holds of a learner: named parameter sets and
+/// named optimiser states (burn's own byte format).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LearnerState {
+    /// Parameters of each network, by name.
+    pub modules: Vec<(String, Vec<SavedParam>)>,
+    /// Optimiser states, by name.
+    pub optimizers: Vec<(String, Vec<u8>)>,
+}
+
+impl LearnerState {
+    fn module(&self, name: &str) -> Result<&[SavedParam]> {
+        self.modules
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, p)| &p[..])
+            .ok_or_else(|| anyhow::anyhow!("the checkpoint has no network {name}"))
+    }
+
+    fn optimizer(&self, name: &str) -> Result<Bytes> {
+        self.optimizers
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, b)| Bytes::from_bytes_vec(b.clone()))
+            .ok_or_else(|| anyhow::anyhow!("the checkpoint has no optimiser state {name}"))
+    }
+}
+
+/// Actors, critic, their targets and optimisers.
+pub struct Maac {
+    hyper: MaacHyper,
+    agents: usize,
+    obs_dim: usize,
+    device: Device,
+    actors: Vec<ActorNet>,
+    target_actors: Vec<ActorNet>,
+    critic: AttentionCritic,
+    target_critic: AttentionCritic,
+    critic_optim: ModuleOptimizer,
+    actor_optims: Vec<ModuleOptimizer>,
+}
+
+/// Agent-major `[agents, batch, dim]` tensor from an agent-major buffer.
+fn agent_major(data: &[f32], agents: usize, batch: usize, dim: usize, device: &Device) -> Tensor<3> {
+    Tensor::from_data(TensorData::new(data[..agents * batch * dim].to_vec(), [agents, batch, dim]), device)
+}
+
+/// One-hot rows `[agents, batch, 7]` of agent-major action indices.
+fn one_hot(actions: &[u8], agents: usize, device: &Device) -> Tensor<3> {
+    let mut v = vec![0.0f32; actions.len() * Action::COUNT];
+    for (row, &a) in v.chunks_exact_mut(Action::COUNT).zip(actions) {
+        row[a as usize] = 1.0;
+    }
+    Tensor::from_data(TensorData::new(v, [agents, actions.len() / agents.max(1), Action::COUNT]), device)
+}
+
+/// Agent `i`'s `[batch, dim]` slice of an agent-major tensor.
+fn agent(t: &Tensor<3>, i: usize) -> Tensor<2> {
+    t.clone().narrow(0, i, 1).squeeze_dim::<2>(0)
+}
+
+fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.inner().into_data().try_to_vec::<f32>().unwrap_or_default()
+}
+
+/// Samples one action per row of log-probabilities; returns the actions and
+/// their log-probabilities.
+fn sample_rows(log_probs: &[f32], rng: &mut EnvRng) -> (Vec<u8>, Vec<f32>) {
+    log_probs
+        .chunks_exact(Action::COUNT)
+        .map(|lp| {
+            let mut u = rng.unit();
+            let mut pick = Action::COUNT - 1;
+            for (a, &l) in lp.iter().enumerate() {
+                let p = l.exp();
+                if u < p {
+                    pick = a;
+                    break;
+                }
+                u -= p;
+            }
+            (pick as u8, lp[pick])
+        })
+        .unzip()
+}
+
+impl Maac {
+    /// Fresh networks for `agents` agents observing `layout`, initialised
+    /// from `seed` on `device` (autodiff is added here).
+    pub fn new(hyper: MaacHyper, layout: ObsLayout, agents: usize, seed: u64, device: &Device) -> Result<Self> {
+        hyper.validate()?;
+        if agents == 0 {
+            bail!("MAAC needs at least one agent");
+        }
+        let device = device.clone().autodiff();
+        device.seed(seed);
+        let actors: Vec<ActorNet> = (0..agents).map(|_| ActorNet::init(hyper.actor.clone(), layout, &device)).collect();
+        let shape = CriticShape {
+            agents,
+            obs_dim: layout.len(),
+            hidden: hyper.hidden,
+            heads: hyper.heads,
+            dissimilarity: hyper.dissimilarity,
+        };
+        let critic = AttentionCritic::init(shape, &device);
+        let critic_optim = AdamConfig::new()
+            .with_epsilon(1e-8)
+            .with_weight_decay(
+                (hyper.critic_weight_decay > 0.0).then(|| WeightDecayConfig::new(hyper.critic_weight_decay as f32)),
+            )
+            .init();
+        let actor_optims = (0..agents).map(|_| AdamConfig::new().with_epsilon(1e-8).init()).collect();
+        Ok(Self {
+            target_actors: actors.iter().map(Module::valid).collect(),
+            target_critic: critic.valid(),
+            obs_dim: layout.len(),
+            hyper,
+            agents,
+            device,
+            actors,
+            critic,
+            critic_optim,
+            actor_optims,
+        })
+    }
+
+    /// The hyperparameters.
+    pub fn hyper(&self) -> &MaacHyper {
+        &self.hyper
+    }
+
+    /// The current actors (autodiff modules).
+    pub fn actors(&self) -> &[ActorNet] {
+        &self.actors
+    }
+
+    /// The actors in plain Rust, for a policy file or for rollouts.
+    pub fn export_actors(&self) -> Result<Vec<fmaac_core::nn::Actor>> {
+        self.actors.iter().map(ActorNet::to_core).collect()
+    }
+
+    /// A snapshot of every network and optimiser.
+    pub fn state(&self) -> Result<LearnerState> {
+        let mut modules = vec![("critic".to_string(), snapshot::save(&self.critic))];
+        modules.push(("target_critic".into(), snapshot::save(&self.target_critic)));
+        for (i, (a, t)) in self.actors.iter().zip(&self.target_actors).enumerate() {
+            modules.push((format!("actor{i}"), snapshot::save(a)));
+            modules.push((format!("target_actor{i}"), snapshot::save(t)));
+        }
+        let bytes = |o: &ModuleOptimizer, name: &str| -> Result<(String, Vec<u8>)> {
+            let b = o.into_bytes().map_err(|e| anyhow::anyhow!("cannot serialise optimiser {name}: {e:?}"))?;
+            Ok((name.to_string(), b.to_vec()))
+        };
+        let mut optimizers = vec![bytes(&self.critic_optim, "critic")?];
+        for (i, o) in self.actor_optims.iter().enumerate() {
+            optimizers.push(bytes(o, &format!("actor{i}"))?);
+        }
+        Ok(LearnerState { modules, optimizers })
+    }
+
+    /// Puts a snapshot back; on error `self` is left as it was.
+    pub fn restore(&mut self, state: &LearnerState) -> Result<()> {
+        let load_optim = |o: &ModuleOptimizer, name: &str| -> Result<ModuleOptimizer> {
+            o.clone().from_bytes(state.optimizer(name)?).map_err(|e| anyhow::anyhow!("optimiser state {name}: {e:?}"))
+        };
+        let critic = snapshot::load(self.critic.clone(), state.module("critic")?)?;
+        let target_critic = snapshot::load(self.target_critic.clone(), state.module("target_critic")?)?;
+        let critic_optim = load_optim(&self.critic_optim, "critic")?;
+        let mut actors = Vec::with_capacity(self.agents);
+        let mut target_actors = Vec::with_capacity(self.agents);
+        let mut actor_optims = Vec::with_capacity(self.agents);
+        for i in 0..self.agents {
+            actors.push(snapshot::load(self.actors[i].clone(), state.module(&format!("actor{i}"))?)?);
+            target_actors
+                .push(snapshot::load(self.target_actors[i].clone(), state.module(&format!("target_actor{i}"))?)?);
+            actor_optims.push(load_optim(&self.actor_optims[i], &format!("actor{i}"))?);
+        }
+        (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
+        (self.actors, self.target_actors, self.actor_optims) = (actors, target_actors, actor_optims);
+        Ok(())
+    }
+
+    /// One update on `batch` (see the module docs).
+    pub fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
+        let (n, b, d) = (self.agents, batch.size, self.obs_dim);
+        let alpha = 1.0 / self.hyper.reward_scale;
+        let plain = self.device.clone().inner();
+        let obs = agent_major(&batch.obs, n, b, d, &plain);
+        let next_obs = agent_major(&batch.next_obs, n, b, d, &plain);
+        let taken = one_hot(&batch.actions, n, &self.device);
+
+        // Targets y_i, computed off the graph.
+        let mut next_actions = Vec::with_capacity(n * b);
+        let mut next_log_pi = Vec::with_capacity(n * b);
+        for (i, actor) in self.target_actors.iter().enumerate() {
+            let (a, lp) = sample_rows(&to_vec(log_softmax(actor.forward(agent(&next_obs, i)), 1)), rng);
+            next_actions.extend(a);
+            next_log_pi.extend(lp);
+        }
+        let next_actions = one_hot(&next_actions, n, &plain);
+        let next_q = to_vec((self.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
+        let y: Vec<f32> = (0..n * b)
+            .map(|k| {
+                let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
+                (r + self.hyper.gamma * next_q[k] as f64 * (1.0 - done) - alpha * next_log_pi[k] as f64) as f32
+            })
+            .collect();
+        let y = Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device);
+
+        // Critic step: sum over agents of each agent's MSE.
+        let out = self.critic.forward(obs.clone().autodiff(), taken.clone());
+        let mse = ((out.q * taken).sum_dim(2) - y).square().sum().div_scalar(b as f64);
+        let loss = mse + attention_regulariser(out.logits, b).mul_scalar(self.hyper.attention_reg);
+        let critic_loss = to_vec(loss.clone())[0] as f64;
+        let mut g = GradientsParams::from_grads(loss.backward(), &self.critic);
+        let (k, q, v, sae_obs, sae_action) = self.critic.shared_parts();
+        let share = 1.0 / n as f64;
+        grads::scale(&mut g, k, share);
+        grads::scale(&mut g, q, share);
+        grads::scale(&mut g, v, share);
+        grads::scale(&mut g, sae_obs, share);
+        grads::scale(&mut g, sae_action, share);
+        let critic_grad_norm =
+            grads::clip_total_norm(&mut g, &self.critic, self.hyper.critic_clip_per_agent * n as f64);
+        let critic = std::mem::replace(&mut self.critic, self.target_critic.clone());
+        self.critic = self.critic_optim.step(self.hyper.lr_critic, critic, g);
+
+        // Actor steps against the updated critic.
+        let obs_ad = obs.clone().autodiff();
+        let mut log_pi = Vec::with_capacity(n);
+        let mut logits = Vec::with_capacity(n);
+        let mut sampled = Vec::with_capacity(n * b);
+        for (i, actor) in self.actors.iter().enumerate() {
+            let l = actor.forward(agent(&obs_ad, i));
+            let lp = log_softmax(l.clone(), 1);
+            sampled.extend(sample_rows(&to_vec(lp.clone()), rng).0);
+            log_pi.push(lp);
+            logits.push(l);
+        }
+        let sampled = one_hot(&sampled, n, &plain);
+        let judged = self.critic.valid().forward(obs, sampled.clone());
+        let mut actor_total: Option<Tensor<1>> = None;
+        let (mut actor_loss, mut entropy) = (0.0, 0.0);
+        for i in 0..n {
+            let chosen_onehot = agent(&sampled, i);
+            let lp_plain = log_pi[i].clone().inner();
+            let probs = lp_plain.clone().exp();
+            entropy -= to_vec((probs.clone() * lp_plain.clone()).sum_dim(1).mean())[0] as f64;
+            let adv = advantage(agent(&judged.q, i), probs, chosen_onehot.clone());
+            let chosen_plain = (lp_plain * chosen_onehot.clone()).sum_dim(1);
+            let weight = (chosen_plain.mul_scalar(alpha) - adv).autodiff();
+            let chosen = (log_pi[i].clone() * chosen_onehot.autodiff()).sum_dim(1);
+            let li = (chosen * weight).mean() + logits[i].clone().square().mean().mul_scalar(self.hyper.logit_reg);
+            actor_loss += to_vec(li.clone())[0] as f64;
+            actor_total = Some(match actor_total {
+                Some(t) => t + li,
+                None => li,
+            });
+        }
+        if let Some(total) = actor_total {
+            let mut all = total.backward();
+            let actors = std::mem::take(&mut self.actors);
+            self.actors = actors
+                .into_iter()
+                .zip(&mut self.actor_optims)
+                .map(|(actor, optim)| {
+                    let mut g = GradientsParams::from_module(&mut all, &actor);
+                    grads::clip_total_norm(&mut g, &actor, self.hyper.actor_clip);
+                    optim.step(self.hyper.lr_actor, actor, g)
+                })
+                .collect();
+        }
+
+        // Targets follow.
+        let tau = self.hyper.tau;
+        self.target_critic = soft_update(self.target_critic.clone(), &self.critic, tau);
+        let targets = std::mem::take(&mut self.target_actors);
+        self.target_actors = targets.into_iter().zip(&self.actors).map(|(t, a)| soft_update(t, a, tau)).collect();
+
+        UpdateStats {
+            critic_loss,
+            actor_loss: actor_loss / n as f64,
+            policy_entropy: entropy / n as f64,
+            attention_entropy: attention_entropy(&judged.weights),
+            dissimilarity_nonzero: judged.dissimilarity.map(|w| nonzero_fraction(w) as f64),
+            critic_grad_norm,
+        }
+    }
+}
+
+/// Mean entropy of the attention rows, over heads, samples and agents.
+fn attention_entropy(weights: &Tensor<3>) -> f64 {
+    let [_, n, _] = weights.dims();
+    let (mut total, mut rows) = (0.0, 0usize);
+    for row in to_vec(weights.clone()).chunks_exact(n.max(1)) {
+        total -= row.iter().filter(|&&p| p > 0.0).map(|&p| p as f64 * (p as f64).ln()).sum::<f64>();
+        rows += 1;
+    }
+    total / rows.max(1) as f64
+}

@@ -1,0 +1,157 @@
+//! A training run's full configuration: the algorithm's hyperparameters,
+//! the rollout protocol (paper Table 5) and the environment. The resolved
+//! config is written to the run folder, so a run records everything it
+//! depends on and `--resume` reads it back.
+
+use anyhow::{Result, bail};
+use fmaac_core::EnvConfig;
+
+use crate::maac::MaacHyper;
+
+/// The learners `trainer train` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// MAAC: MLP actors, attention critic.
+    Maac,
+    /// F-MAAC: sensor-fusion actors, attention critic with the
+    /// dissimilarity layer.
+    Fmaac,
+}
+
+impl Algo {
+    /// The name in policy files and logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Maac => "maac",
+            Self::Fmaac => "fmaac",
+        }
+    }
+
+    /// The paper's hyperparameters for this algorithm.
+    pub fn hyper(self) -> MaacHyper {
+        match self {
+            Self::Maac => MaacHyper::maac(),
+            Self::Fmaac => MaacHyper::fmaac(),
+        }
+    }
+}
+
+/// Everything a run depends on.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The learner.
+    pub algo: Algo,
+    /// Episodes to train in total (the paper: 20 000 and 150 000).
+    pub episodes: u64,
+    /// Environments stepped together (the reference MAAC: 12; the paper's
+    /// authors: 1). Each counts its own episodes.
+    pub envs: usize,
+    /// Environment steps, summed over the environments, between update
+    /// cycles (MAAC: 250).
+    pub steps_per_update: usize,
+    /// Updates per cycle (MAAC: 2).
+    pub updates_per_cycle: usize,
+    /// Minibatch size (1024).
+    pub batch: usize,
+    /// Replay capacity in joint transitions (1e6).
+    pub buffer: usize,
+    /// Normalise sampled rewards by the buffer's mean and std (the
+    /// reference's default).
+    pub normalise_rewards: bool,
+    /// Seed of everything: initialisation, environments, sampling.
+    pub seed: u64,
+    /// Episodes between checkpoints.
+    pub checkpoint_every: u64,
+    /// The learner's hyperparameters.
+    pub hyper: MaacHyper,
+    /// The environment (its `episode_len` is the training episode length).
+    pub env: EnvConfig,
+}
+
+impl TrainConfig {
+    /// The paper's settings for `algo` on the default environment, with
+    /// observations scaled (our stand-in for the reference's input batch
+    /// norm).
+    pub fn paper(algo: Algo) -> Self {
+        let env = EnvConfig { obs_scaling: fmaac_core::ObsScaling::Scaled, ..EnvConfig::default() };
+        Self {
+            algo,
+            episodes: 20_000,
+            envs: 1,
+            steps_per_update: 250,
+            updates_per_cycle: 2,
+            batch: 1024,
+            buffer: 1_000_000,
+            normalise_rewards: true,
+            seed: 1,
+            checkpoint_every: 25,
+            hyper: algo.hyper(),
+            env,
+        }
+    }
+
+    /// Rejects a config that cannot run, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        self.env.validate().map_err(|e| anyhow::anyhow!("invalid environment config: {e}"))?;
+        self.hyper.validate()?;
+        for (name, v) in [
+            ("envs", self.envs),
+            ("steps_per_update", self.steps_per_update),
+            ("updates_per_cycle", self.updates_per_cycle),
+            ("batch", self.batch),
+            ("buffer", self.buffer),
+        ] {
+            if v == 0 {
+                bail!("{name} must be at least 1");
+            }
+        }
+        if self.envs > 1024 {
+            bail!("envs must be at most 1024, got {}", self.envs);
+        }
+        if self.checkpoint_every == 0 {
+            bail!("checkpoint_every must be at least 1");
+        }
+        let dv = self.hyper.dissimilarity != crate::nets::critic::Dissimilarity::Off;
+        if self.algo == Algo::Maac && dv {
+            bail!("MAAC has no dissimilarity layer; use --algo fmaac or --dissimilarity off");
+        }
+        Ok(())
+    }
+
+    /// The config with the fields that may change on resume (the episode
+    /// budget, the checkpoint interval) cleared, to compare a checkpoint
+    /// with the run it claims to belong to.
+    pub fn fingerprint(&self) -> String {
+        let mut c = self.clone();
+        c.episodes = 0;
+        c.checkpoint_every = 0;
+        serde_json::to_string(&c).unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_defaults_validate_and_bad_fields_are_named() {
+        for algo in [Algo::Maac, Algo::Fmaac] {
+            TrainConfig::paper(algo).validate().unwrap();
+        }
+        let mut c = TrainConfig::paper(Algo::Fmaac);
+        c.batch = 0;
+        assert!(c.validate().unwrap_err().to_string().contains("batch"));
+        let mut c = TrainConfig::paper(Algo::Maac);
+        c.hyper.heads = 3;
+        assert!(c.validate().unwrap_err().to_string().contains("heads"));
+        let mut c = TrainConfig::paper(Algo::Maac);
+        c.hyper.dissimilarity = crate::nets::critic::Dissimilarity::Paper;
+        assert!(c.validate().unwrap_err().to_string().contains("dissimilarity"));
+        let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
+        let back: TrainConfig = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, TrainConfig::paper(Algo::Fmaac));
+        assert!(serde_json::from_str::<TrainConfig>(&json.replace("\"batch\"", "\"batchh\"")).is_err());
+    }
+}

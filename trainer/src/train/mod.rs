@@ -1,0 +1,17 @@
+//! `trainer train`: a run folder, rollouts, updates, logs, checkpoints.
+//!
+//! A run folder holds:
+//! - `config.json`: the resolved [`TrainConfig`];
+//! - `metrics.jsonl`: one [`EpisodeRecord`] per finished episode;
+//! - `checkpoint.safetensors`: the latest [`checkpoint::Checkpoint`];
+//! - `policy.safetensors`: the actors as a policy file, rewritten with
+//!   every checkpoint so a run can be watched (`trainer eval`, the
+//!   playground) while it trains.
+
+pub mod checkpoint;
+pub mod config;
+pub mod rollout;
+mod run;
+
+pub use config::{Algo, TrainConfig};
+pub use run::{EpisodeRecord, RunOptions, RunSummary, train};

@@ -1,0 +1,287 @@
+//! The training loop of MAAC and F-MAAC, as the reference's main script:
+//! K environments step together; every `steps_per_update` environment
+//! steps (summed over them), once the buffer holds a batch, the learner
+//! makes `updates_per_cycle` updates and the rollout actors are refreshed.
+
+use std::collections::VecDeque;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use burn::tensor::Device;
+use fmaac_core::{EnvRng, ObsLayout, PolicyFile, PolicyMeta};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::checkpoint::{Checkpoint, Progress};
+use super::config::TrainConfig;
+use super::rollout::{Rollouts, derive_seed, stream};
+use crate::maac::{Maac, UpdateStats};
+use crate::replay::{Batch, ReplayBuffer};
+
+/// One line of `metrics.jsonl`: a finished episode, and the mean of the
+/// updates made while it ran.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpisodeRecord {
+    /// 1-based episode number.
+    pub episode: u64,
+    /// Environment steps of the run when it ended (all environments).
+    pub env_steps: u64,
+    /// Mean over UAVs of their episode return.
+    pub mean_episode_reward: f64,
+    /// Small cargo delivered.
+    pub small: u32,
+    /// Big cargo delivered.
+    pub big: u32,
+    /// The paper's Score ([`fmaac_core::EpisodeMetrics::score`]).
+    pub score: f64,
+    /// Distance flown by all UAVs (m).
+    pub movement: f64,
+    /// Collisions.
+    pub collisions: u32,
+    /// Updates of the run so far.
+    pub updates: u64,
+    /// Mean critic loss of this episode's updates (none before the first).
+    pub critic_loss: Option<f64>,
+    /// Mean actor loss.
+    pub actor_loss: Option<f64>,
+    /// Mean policy entropy (nats).
+    pub policy_entropy: Option<f64>,
+    /// Mean attention entropy (nats).
+    pub attention_entropy: Option<f64>,
+    /// Mean fraction of non-zero dissimilarity weights (F-MAAC).
+    pub dissimilarity_nonzero: Option<f64>,
+    /// Training wall time of the run so far (s).
+    pub wall_seconds: f64,
+}
+
+/// How `train` runs.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Continue the run in the folder instead of starting one.
+    pub resume: bool,
+    /// Draw a progress bar on stderr.
+    pub progress: bool,
+    /// Where the networks live.
+    pub device: Device,
+}
+
+/// What a finished `train` reports.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RunSummary {
+    /// Episodes of the run.
+    pub episodes: u64,
+    /// Environment steps of the run.
+    pub env_steps: u64,
+    /// Updates of the run.
+    pub updates: u64,
+    /// Training wall time over all sessions (s).
+    pub wall_seconds: f64,
+    /// Environment steps per second in this session, updates included.
+    pub env_steps_per_sec: f64,
+    /// Mean episode reward of the last (up to) 20 episodes.
+    pub recent_mean_reward: f64,
+    /// The policy file written.
+    pub policy: PathBuf,
+}
+
+const CONFIG: &str = "config.json";
+const METRICS: &str = "metrics.jsonl";
+const CHECKPOINT: &str = "checkpoint.safetensors";
+const POLICY: &str = "policy.safetensors";
+
+/// Opens the run folder: a fresh run writes `config.json` (refusing a
+/// folder that already holds a run); a resumed one reads it back (with a
+/// new episode budget if given) and loads the checkpoint.
+fn open(
+    dir: &Path,
+    fresh: TrainConfig,
+    resume: bool,
+    episodes: Option<u64>,
+) -> Result<(TrainConfig, Option<Checkpoint>)> {
+    let (config_path, ckpt_path) = (dir.join(CONFIG), dir.join(CHECKPOINT));
+    if !resume {
+        if config_path.exists() || ckpt_path.exists() {
+            bail!("{} already holds a run; pass --resume to continue it, or choose another --out", dir.display());
+        }
+        fresh.validate()?;
+        crate::io::write_atomic(&config_path, serde_json::to_string_pretty(&fresh)?.as_bytes())?;
+        crate::io::write_atomic(&dir.join(METRICS), b"")?;
+        return Ok((fresh, None));
+    }
+    let text = fs::read_to_string(&config_path)
+        .with_context(|| format!("nothing to resume: cannot read {}", config_path.display()))?;
+    let mut cfg: TrainConfig =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", config_path.display()))?;
+    if let Some(e) = episodes {
+        cfg.episodes = e;
+    }
+    cfg.validate().with_context(|| format!("the config in {} cannot run", config_path.display()))?;
+    if !ckpt_path.exists() {
+        bail!(
+            "{} has no checkpoint yet (the run stopped before its first); start it again without --resume",
+            dir.display()
+        );
+    }
+    let ckpt = Checkpoint::load(&ckpt_path)?;
+    if ckpt.fingerprint != cfg.fingerprint() {
+        bail!("checkpoint {} belongs to a different config than {}", ckpt_path.display(), config_path.display());
+    }
+    Ok((cfg, Some(ckpt)))
+}
+
+/// Keeps the first `episodes` complete lines of the metrics log: episodes
+/// logged after the checkpoint are played again.
+fn truncate_log(path: &Path, episodes: u64) -> Result<()> {
+    let text = fs::read_to_string(path).unwrap_or_default();
+    let kept: String = text.split_inclusive('\n').filter(|l| l.ends_with('\n')).take(episodes as usize).collect();
+    crate::io::write_atomic(path, kept.as_bytes())
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in v {
+        s += x;
+        n += 1;
+    }
+    (n > 0).then(|| s / n as f64)
+}
+
+fn policy_file(cfg: &TrainConfig, learner: &Maac, episodes: u64) -> Result<PolicyFile> {
+    let meta = PolicyMeta {
+        algorithm: cfg.algo.name().into(),
+        arch: cfg.hyper.actor.clone(),
+        layout: ObsLayout::new(cfg.env.resolved_radar_slots()),
+        obs_scaling: cfg.env.obs_scaling,
+        agents_trained: cfg.env.num_agents,
+        env: cfg.env.clone(),
+        seed: cfg.seed,
+        episodes,
+        eval: None,
+    };
+    Ok(PolicyFile::new(meta, learner.export_actors()?)?)
+}
+
+/// Trains (or resumes) the run in `dir` to its episode budget.
+///
+/// `fresh` is the config of a new run; with `opts.resume` the folder's own
+/// config is used instead, `episodes` (when given) raising or lowering its
+/// budget.
+pub fn train(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions) -> Result<RunSummary> {
+    fs::create_dir_all(dir).with_context(|| format!("cannot create run folder {}", dir.display()))?;
+    let (cfg, ckpt) = open(dir, fresh, opts.resume, episodes)?;
+    let n = cfg.env.num_agents;
+    let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
+    let mut learner = Maac::new(cfg.hyper.clone(), layout, n, derive_seed(cfg.seed, 0, 0), &opts.device)?;
+    let mut progress = Progress::default();
+    if let Some(c) = &ckpt {
+        learner.restore(&c.learner).context("the checkpoint does not fit this run's networks")?;
+        progress = c.progress.clone();
+        truncate_log(&dir.join(METRICS), progress.episodes)?;
+    }
+    let mut buffer = ReplayBuffer::new(n, layout.len(), cfg.buffer);
+    let mut rollouts = Rollouts::new(&cfg.env, cfg.envs, learner.export_actors()?)?;
+    let mut log = fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(dir.join(METRICS))
+        .with_context(|| format!("cannot open {}", dir.join(METRICS).display()))?;
+
+    let bar = if opts.progress { ProgressBar::new(cfg.episodes) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_position(progress.episodes);
+    bar.reset_eta();
+
+    let session = Instant::now();
+    let (base_wall, base_steps) = (progress.wall_seconds, progress.env_steps);
+    let mut recent: VecDeque<f64> = VecDeque::new();
+    let mut batch = Batch::default();
+    let mut last_checkpoint = progress.episodes / cfg.checkpoint_every;
+    while progress.episodes < cfg.episodes {
+        let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
+        if rollouts.len() != k {
+            rollouts = Rollouts::new(&cfg.env, k, learner.export_actors()?)?;
+        }
+        rollouts.reset(cfg.seed, progress.episodes);
+        let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
+        let mut stats: Vec<UpdateStats> = Vec::new();
+        loop {
+            let done = rollouts.step(&mut buffer)?;
+            let before = progress.env_steps;
+            progress.env_steps += k as u64;
+            let spu = cfg.steps_per_update as u64;
+            if progress.env_steps / spu > before / spu && buffer.len() >= cfg.batch {
+                for _ in 0..cfg.updates_per_cycle {
+                    buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch);
+                    stats.push(learner.update(&batch, &mut rng));
+                    progress.updates += 1;
+                }
+                rollouts.set_actors(&learner.export_actors()?);
+            }
+            if done {
+                break;
+            }
+        }
+        progress.wall_seconds = base_wall + session.elapsed().as_secs_f64();
+        let m = |f: fn(&UpdateStats) -> f64| mean(stats.iter().map(f));
+        let mut lines = String::new();
+        for (j, env) in rollouts.envs().enumerate() {
+            let em = env.metrics();
+            let rec = EpisodeRecord {
+                episode: progress.episodes + j as u64 + 1,
+                env_steps: progress.env_steps,
+                mean_episode_reward: em.mean_return(),
+                small: em.small_delivered,
+                big: em.big_delivered,
+                score: em.score() as f64,
+                movement: em.movement,
+                collisions: em.collisions,
+                updates: progress.updates,
+                critic_loss: m(|s| s.critic_loss),
+                actor_loss: m(|s| s.actor_loss),
+                policy_entropy: m(|s| s.policy_entropy),
+                attention_entropy: m(|s| s.attention_entropy),
+                dissimilarity_nonzero: mean(stats.iter().filter_map(|s| s.dissimilarity_nonzero)),
+                wall_seconds: progress.wall_seconds,
+            };
+            recent.push_back(rec.mean_episode_reward);
+            if recent.len() > 20 {
+                recent.pop_front();
+            }
+            lines.push_str(&serde_json::to_string(&rec)?);
+            lines.push('\n');
+        }
+        log.write_all(lines.as_bytes()).and_then(|_| log.flush()).context("cannot append to metrics.jsonl")?;
+        progress.episodes += k as u64;
+
+        let rate = (progress.env_steps - base_steps) as f64 / session.elapsed().as_secs_f64().max(1e-9);
+        let recent_mean = mean(recent.iter().copied()).unwrap_or(0.0);
+        bar.set_position(progress.episodes);
+        bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
+        if progress.episodes / cfg.checkpoint_every > last_checkpoint || progress.episodes >= cfg.episodes {
+            last_checkpoint = progress.episodes / cfg.checkpoint_every;
+            let ckpt =
+                Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner: learner.state()? };
+            ckpt.save(&dir.join(CHECKPOINT))?;
+            crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, &learner, progress.episodes)?)?;
+        }
+    }
+    bar.finish_and_clear();
+    if ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes) && !dir.join(POLICY).exists() {
+        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, &learner, progress.episodes)?)?;
+    }
+    let session_steps = progress.env_steps - base_steps;
+    Ok(RunSummary {
+        episodes: progress.episodes,
+        env_steps: progress.env_steps,
+        updates: progress.updates,
+        wall_seconds: progress.wall_seconds,
+        env_steps_per_sec: session_steps as f64 / session.elapsed().as_secs_f64().max(1e-9),
+        recent_mean_reward: mean(recent.iter().copied()).unwrap_or(0.0),
+        policy: dir.join(POLICY),
+    })
+}
