@@ -100,7 +100,7 @@ impl MaacHyper {
 
     /// Rejects settings that cannot train, naming the field.
     pub fn validate(&self) -> Result<()> {
-        if self.hidden == 0 || self.heads == 0 || !self.hidden.is_multiple_of(self.heads) {
+        if self.hidden == 0 || self.heads == 0 || self.hidden % self.heads != 0 {
             bail!("hidden ({}) must be a positive multiple of heads ({})", self.hidden, self.heads);
         }
         for (name, v) in [("gamma", self.gamma), ("tau", self.tau)] {
