@@ -306,6 +306,9 @@ impl Maac {
         for (i, o) in self.actor_optims.iter().enumerate() {
             optimizers.push(bytes(o, &format!("actor{i}"))?);
         }
+        // By name, the order a checkpoint file reads them back in.
+        modules.sort_by(|a, b| a.0.cmp(&b.0));
+        optimizers.sort_by(|a, b| a.0.cmp(&b.0));
         Ok(LearnerState { modules, optimizers })
     }
 
@@ -448,4 +451,101 @@ fn attention_entropy(weights: &Tensor<3>) -> f64 {
         rows += 1;
     }
     total / rows.max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmaac_core::{EnvConfig, ObsScaling};
+
+    fn setup(hyper: MaacHyper) -> (Maac, crate::replay::ReplayBuffer, EnvConfig) {
+        let cfg =
+            EnvConfig { num_agents: 3, obs_scaling: ObsScaling::Scaled, episode_len: 200, ..EnvConfig::default() };
+        let buffer = crate::bench::random_replay(&cfg, 400, 1).unwrap();
+        let layout = ObsLayout::new(cfg.resolved_radar_slots());
+        let learner = Maac::new(hyper, layout, 3, 5, &Device::flex()).unwrap();
+        (learner, buffer, cfg)
+    }
+
+    #[test]
+    fn fresh_actors_are_near_uniform_and_an_update_moves_every_network() {
+        let (mut learner, buffer, _) = setup(MaacHyper { tau: 0.5, ..MaacHyper::fmaac() });
+        let mut rng = EnvRng::new(1);
+        let mut batch = Batch::default();
+        buffer.sample(64, true, &mut rng, &mut batch);
+        let before = learner.state().unwrap();
+        let stats = learner.update(&batch, &mut rng);
+        eprintln!("{stats:?}");
+        assert!((stats.policy_entropy - 7f64.ln()).abs() < 0.1, "{stats:?}");
+        assert!(stats.critic_loss.is_finite() && stats.actor_loss.is_finite());
+        let after = learner.state().unwrap();
+        for ((name, a), (_, b)) in before.modules.iter().zip(&after.modules) {
+            assert_ne!(a, b, "{name} did not move");
+        }
+    }
+
+    /// Restoring a snapshot into a learner built from another seed makes it
+    /// the same learner: the next update (which reads Adam's moments) is
+    /// identical in both.
+    #[test]
+    fn a_restored_learner_updates_exactly_like_the_original() {
+        let (mut a, buffer, _) = setup(MaacHyper::fmaac());
+        let mut rng = EnvRng::new(2);
+        let mut batch = Batch::default();
+        for _ in 0..3 {
+            buffer.sample(32, true, &mut rng, &mut batch);
+            a.update(&batch, &mut rng);
+        }
+        let layout = ObsLayout::new(EnvConfig { num_agents: 3, ..EnvConfig::default() }.resolved_radar_slots());
+        let mut b = Maac::new(MaacHyper::fmaac(), layout, 3, 77, &Device::flex()).unwrap();
+        b.restore(&a.state().unwrap()).unwrap();
+        buffer.sample(32, true, &mut rng, &mut batch);
+        let (mut ra, mut rb) = (rng.clone(), rng);
+        a.update(&batch, &mut ra);
+        b.update(&batch, &mut rb);
+        assert!(a.state().unwrap().modules == b.state().unwrap().modules, "the two learners diverged");
+        // A snapshot of another shape is refused and changes nothing.
+        let (mut small, _, _) = setup(MaacHyper { hidden: 32, ..MaacHyper::fmaac() });
+        let before = small.state().unwrap().modules;
+        assert!(small.restore(&a.state().unwrap()).is_err());
+        assert!(small.state().unwrap().modules == before);
+    }
+
+    /// A one-step game: agent i is paid 1 for action `2 + i`, 0 otherwise,
+    /// whatever it observes. From uniformly random play in the buffer the
+    /// critic must learn which action pays and every actor must come to
+    /// prefer it: the whole update (targets, critic, advantage, actor
+    /// step) pointing the right way.
+    #[test]
+    fn learns_a_bandit_from_random_play() {
+        let agents = 3;
+        let layout = ObsLayout::new(4);
+        let d = layout.len();
+        let mut buffer = crate::replay::ReplayBuffer::new(agents, d, 4096);
+        let mut rng = EnvRng::new(3);
+        for _ in 0..2048 {
+            let obs: Vec<f32> = (0..agents * d).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let acts: Vec<u8> = (0..agents).map(|_| rng.below(7) as u8).collect();
+            let rewards: Vec<f32> =
+                acts.iter().enumerate().map(|(i, &a)| if a as usize == 2 + i { 1.0 } else { 0.0 }).collect();
+            buffer.push(&obs, &acts, &rewards, &obs, true);
+        }
+        let hyper = MaacHyper { hidden: 32, heads: 2, tau: 0.05, ..MaacHyper::fmaac() };
+        let mut learner = Maac::new(hyper, layout, agents, 1, &Device::flex()).unwrap();
+        let mut batch = Batch::default();
+        for _ in 0..150 {
+            buffer.sample(128, false, &mut rng, &mut batch);
+            learner.update(&batch, &mut rng);
+        }
+        let actors = learner.export_actors().unwrap();
+        let obs: Vec<f32> = (0..d).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        for (i, actor) in actors.iter().enumerate() {
+            let mut p = [0.0; 7];
+            actor.logits(&obs, &mut p, &mut fmaac_core::nn::ActorScratch::default());
+            fmaac_core::policy::softmax(&mut p);
+            let best = (0..7).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
+            assert_eq!(best, 2 + i, "agent {i}: {p:?}");
+            assert!(p[2 + i] > 0.5, "agent {i}: {p:?}");
+        }
+    }
 }

@@ -132,7 +132,7 @@ impl Checkpoint {
                 optimizers.push((name.to_string(), t.data().to_vec()));
             }
         }
-        optimizers.sort();
+        optimizers.sort_by(|a, b| a.0.cmp(&b.0));
         Ok(Self {
             progress: header.progress,
             fingerprint: header.fingerprint,

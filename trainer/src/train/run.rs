@@ -139,6 +139,17 @@ fn truncate_log(path: &Path, episodes: u64) -> Result<()> {
     crate::io::write_atomic(path, kept.as_bytes())
 }
 
+/// Deletes the temporary files of atomic writes a killed session left.
+fn remove_stale_temp_files(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.ends_with(".tmp") {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
+
 fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (mut s, mut n) = (0.0, 0usize);
     for x in v {
@@ -171,6 +182,7 @@ fn policy_file(cfg: &TrainConfig, learner: &Maac, episodes: u64) -> Result<Polic
 pub fn train(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions) -> Result<RunSummary> {
     fs::create_dir_all(dir).with_context(|| format!("cannot create run folder {}", dir.display()))?;
     let (cfg, ckpt) = open(dir, fresh, opts.resume, episodes)?;
+    remove_stale_temp_files(dir);
     let n = cfg.env.num_agents;
     let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
     let mut learner = Maac::new(cfg.hyper.clone(), layout, n, derive_seed(cfg.seed, 0, 0), &opts.device)?;

@@ -1,0 +1,209 @@
+//! Runs that stop and resume: the counters, networks and optimiser states
+//! come back; damaged or foreign checkpoints are errors; a kill at any
+//! moment (checkpoint writes included) leaves a run that resumes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use burn::tensor::Device;
+use fmaac_core::{EnvConfig, ObsLayout, ObsScaling};
+use fmaac_trainer::maac::Maac;
+use fmaac_trainer::train::checkpoint::Checkpoint;
+use fmaac_trainer::train::{Algo, EpisodeRecord, RunOptions, TrainConfig, train};
+
+/// A run small enough for a debug build: 2 UAVs, 40-step episodes.
+fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
+    let mut c = TrainConfig::paper(algo);
+    c.env = EnvConfig {
+        num_agents: 2,
+        map_size: 4,
+        num_buildings: 1,
+        episode_len: 40,
+        obs_scaling: ObsScaling::Scaled,
+        ..EnvConfig::default()
+    };
+    c.episodes = episodes;
+    c.envs = 2;
+    c.batch = 32;
+    c.steps_per_update = 20;
+    c.buffer = 10_000;
+    c.checkpoint_every = 2;
+    c.hyper.hidden = 16;
+    c.hyper.heads = 2;
+    c
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fmaac-resume-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+fn opts(resume: bool) -> RunOptions {
+    RunOptions { resume, progress: false, device: Device::flex() }
+}
+
+fn episodes_logged(dir: &Path) -> Vec<u64> {
+    std::fs::read_to_string(dir.join("metrics.jsonl"))
+        .expect("the run has a metrics log")
+        .lines()
+        .map(|l| serde_json::from_str::<EpisodeRecord>(l).expect("each line is an episode record").episode)
+        .collect()
+}
+
+#[test]
+fn a_resumed_run_continues_with_its_state_restored() {
+    let d = dir("continue");
+    let first = train(&d, tiny(Algo::Fmaac, 4), None, &opts(false)).unwrap();
+    assert_eq!(first.episodes, 4);
+    let saved = Checkpoint::load(&d.join("checkpoint.safetensors")).unwrap();
+    assert_eq!((saved.progress.episodes, saved.progress.updates), (4, first.updates));
+    assert!(first.updates > 0, "the tiny run must update");
+
+    // The checkpoint restores every network and optimiser exactly.
+    let cfg = tiny(Algo::Fmaac, 4);
+    let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
+    let mut fresh = Maac::new(cfg.hyper.clone(), layout, 2, 99, &Device::flex()).unwrap();
+    assert!(fresh.state().unwrap().modules != saved.learner.modules);
+    fresh.restore(&saved.learner).unwrap();
+    let restored = fresh.state().unwrap();
+    assert!(restored.modules == saved.learner.modules, "networks and their ids come back");
+    let names = |s: &fmaac_trainer::maac::LearnerState| s.optimizers.iter().map(|o| o.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&restored), names(&saved.learner));
+
+    // A second session goes on to 6 episodes; the log has each once.
+    let second = train(&d, tiny(Algo::Maac, 999), Some(6), &opts(true)).unwrap();
+    assert_eq!(second.episodes, 6);
+    assert!(second.updates > first.updates);
+    assert!(second.wall_seconds >= first.wall_seconds);
+    assert_eq!(episodes_logged(&d), vec![1, 2, 3, 4, 5, 6]);
+    let config: TrainConfig = serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap();
+    assert_eq!((config.algo, config.episodes), (Algo::Fmaac, 4), "config.json keeps the run's own config");
+    fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
+    std::fs::remove_dir_all(d).ok();
+}
+
+#[test]
+fn episodes_logged_after_the_checkpoint_are_played_again() {
+    let d = dir("relog");
+    train(&d, tiny(Algo::Maac, 2), None, &opts(false)).unwrap();
+    // A crash after the checkpoint: one more episode logged, one torn line.
+    let log = d.join("metrics.jsonl");
+    let mut text = std::fs::read_to_string(&log).unwrap();
+    let extra = text.lines().last().unwrap().replace("\"episode\":2", "\"episode\":3");
+    text.push_str(&format!("{extra}\n{{\"episode\":4,\"env"));
+    std::fs::write(&log, text).unwrap();
+    train(&d, tiny(Algo::Maac, 2), Some(4), &opts(true)).unwrap();
+    assert_eq!(episodes_logged(&d), vec![1, 2, 3, 4]);
+    std::fs::remove_dir_all(d).ok();
+}
+
+#[test]
+fn damaged_foreign_or_missing_state_is_a_clear_error() {
+    let d = dir("errors");
+    let err = format!("{:#}", train(&d, tiny(Algo::Maac, 2), None, &opts(true)).unwrap_err());
+    assert!(err.contains("nothing to resume"), "{err}");
+
+    train(&d, tiny(Algo::Maac, 2), None, &opts(false)).unwrap();
+    let err = format!("{:#}", train(&d, tiny(Algo::Maac, 2), None, &opts(false)).unwrap_err());
+    assert!(err.contains("already holds a run"), "{err}");
+
+    let ckpt = d.join("checkpoint.safetensors");
+    let good = std::fs::read(&ckpt).unwrap();
+    std::fs::write(&ckpt, &good[..good.len() / 3]).unwrap();
+    let err = format!("{:#}", train(&d, tiny(Algo::Maac, 2), Some(4), &opts(true)).unwrap_err());
+    assert!(err.contains("checkpoint.safetensors") && err.contains("not usable"), "{err}");
+    assert_eq!(std::fs::read(&ckpt).unwrap().len(), good.len() / 3, "a failed resume writes nothing");
+
+    std::fs::write(&ckpt, &good).unwrap();
+    let config = d.join("config.json");
+    let text = std::fs::read_to_string(&config).unwrap();
+    std::fs::write(&config, text.replace("\"seed\": 1", "\"seed\": 2")).unwrap();
+    let err = format!("{:#}", train(&d, tiny(Algo::Maac, 2), Some(4), &opts(true)).unwrap_err());
+    assert!(err.contains("different config"), "{err}");
+    std::fs::remove_dir_all(d).ok();
+}
+
+#[test]
+fn a_run_killed_at_any_moment_resumes() {
+    let d = dir("kill");
+    let bin = env!("CARGO_BIN_EXE_trainer");
+    let args = |resume: bool, episodes: u64| {
+        let mut a: Vec<String> = [
+            "train",
+            "--algo",
+            "fmaac",
+            "--agents",
+            "2",
+            "--map-size",
+            "4",
+            "--buildings",
+            "1",
+            "--episode-len",
+            "40",
+            "--envs",
+            "1",
+            "--batch",
+            "32",
+            "--steps-per-update",
+            "20",
+            "--buffer",
+            "10000",
+            "--hidden",
+            "16",
+            "--heads",
+            "2",
+            "--checkpoint-every",
+            "1",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.push(d.display().to_string());
+        a.push("--episodes".into());
+        a.push(episodes.to_string());
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let ckpt = d.join("checkpoint.safetensors");
+    // Kill three sessions at different moments; checkpoints are written
+    // after every episode, so some kills land inside or near a write.
+    for (round, delay_ms) in [(0, 0u64), (1, 37), (2, 83)] {
+        let mut child = Command::new(bin)
+            .args(args(round > 0, 10_000))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let base = Checkpoint::load(&ckpt).map(|c| c.progress.episodes).unwrap_or(0);
+        // Wait for this session to pass a checkpoint, then kill it.
+        while Checkpoint::load(&ckpt).map(|c| c.progress.episodes).unwrap_or(0) <= base {
+            assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint within two minutes");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        child.kill().unwrap();
+        child.wait().unwrap();
+        Checkpoint::load(&ckpt).expect("the last checkpoint survives a kill");
+    }
+    // What a kill inside a checkpoint write leaves: a torn temporary file
+    // beside the intact previous checkpoint.
+    let torn = d.join(".checkpoint.safetensors.4242.tmp");
+    let good = std::fs::read(&ckpt).unwrap();
+    std::fs::write(&torn, &good[..good.len() / 2]).unwrap();
+    let before = Checkpoint::load(&ckpt).unwrap().progress.episodes;
+    let status = Command::new(bin).args(args(true, before + 2)).stdout(Stdio::null()).status().unwrap();
+    assert!(status.success());
+    let after = Checkpoint::load(&ckpt).unwrap().progress.episodes;
+    assert_eq!(after, before + 2);
+    assert!(!torn.exists(), "the torn temporary file is cleaned up");
+    let logged = episodes_logged(&d);
+    assert_eq!(logged, (1..=after).collect::<Vec<_>>(), "every episode logged once");
+    std::fs::remove_dir_all(d).ok();
+}
