@@ -66,9 +66,9 @@ struct TrainArgs {
     #[arg(long, value_enum, default_value_t = Algo::Fmaac)]
     algo: Algo,
     /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
-    /// policy.safetensors.
+    /// policy.safetensors [default: runs/ALGO-sSEED].
     #[arg(long)]
-    out: std::path::PathBuf,
+    out: Option<std::path::PathBuf>,
     /// Continue the run in --out from its last checkpoint, with its own
     /// config (only --episodes may change it).
     #[arg(long)]
@@ -292,7 +292,8 @@ fn main() -> Result<()> {
             let device = device_of(&a.device)?;
             let cfg = a.config()?;
             let opts = RunOptions { resume: a.resume, progress: !a.quiet, device };
-            let summary = train::train(&a.out, cfg, a.episodes, &opts)?;
+            let out = a.out.clone().unwrap_or_else(|| format!("runs/{}-s{}", cfg.algo.name(), cfg.seed).into());
+            let summary = train::train(&out, cfg, a.episodes, &opts)?;
             eprintln!(
                 "trained {} episodes ({} env steps, {} updates) in {:.0} s; {:.0} env steps/s this session; recent mean episode reward {:.3}\npolicy: {}",
                 summary.episodes,
