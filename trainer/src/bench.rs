@@ -82,8 +82,8 @@ pub struct ActorBench {
     pub baseline_micros_per_forward: f64,
     /// `baseline / kernel`.
     pub speedup_vs_baseline: f64,
-    /// Microseconds for the same actors on burn's flex backend (batch of
-    /// one per agent, logits only), measured in the same run.
+    /// Microseconds for the same actors on burn's flex backend (all agents in
+    /// one batched call, softmax included), measured in the same run.
     pub burn_micros_per_forward: f64,
     /// `burn / kernel`.
     pub speedup_vs_burn: f64,
@@ -134,7 +134,7 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
     let mut rng = EnvRng::new(3);
     let device = burn::tensor::Device::flex();
     let nets = crate::init::random_nets(&arch, &EnvConfig { num_agents: agents, ..EnvConfig::default() }, 3, &device);
-    let actors = nets.iter().map(crate::nets::actor::ActorNet::to_core).collect::<Result<Vec<_>>>()?;
+    let actors = nets.to_core()?;
     // A pool of real observations, so zero-skipping sees realistic inputs.
     let mut pool = Vec::new();
     let mut actions = vec![Action::Hover; agents];
@@ -166,14 +166,14 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
     let (mut kernel, mut baseline, mut on_burn) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         on_burn.push(round(&mut |obs, p| {
-            for (u, (row, out)) in obs.chunks_exact(layout.len()).zip(p.chunks_exact_mut(7)).enumerate() {
-                let x = burn::tensor::Tensor::<2>::from_data(
-                    burn::tensor::TensorData::new(row.to_vec(), [1, layout.len()]),
-                    &device,
-                );
-                if let Ok(v) = nets[u].forward(x).into_data().try_to_vec::<f32>() {
-                    out.copy_from_slice(&v);
-                }
+            // All agents in one call: [agents, 1, len] (softmax included).
+            let x = burn::tensor::Tensor::<3>::from_data(
+                burn::tensor::TensorData::new(obs.to_vec(), [agents, 1, layout.len()]),
+                &device,
+            );
+            let probs = burn::tensor::activation::softmax(nets.forward(x), 2);
+            if let Ok(v) = probs.into_data().try_to_vec::<f32>() {
+                p.copy_from_slice(&v);
             }
         }));
         kernel.push(round(&mut |obs, p| policy.probabilities(obs, &layout, p)));

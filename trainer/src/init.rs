@@ -9,19 +9,18 @@ use burn::tensor::Device;
 use fmaac_core::nn::ActorArch;
 use fmaac_core::{EnvConfig, ObsLayout, PolicyFile, PolicyMeta};
 
-use crate::nets::actor::ActorNet;
+use crate::nets::actor::ActorBank;
 
 /// Untrained burn actors, one per UAV of `env`, from `seed`.
-pub fn random_nets(arch: &ActorArch, env: &EnvConfig, seed: u64, device: &Device) -> Vec<ActorNet> {
+pub fn random_nets(arch: &ActorArch, env: &EnvConfig, seed: u64, device: &Device) -> ActorBank {
     let layout = ObsLayout::new(env.resolved_radar_slots());
     device.seed(seed);
-    (0..env.num_agents).map(|_| ActorNet::init(arch.clone(), layout, device)).collect()
+    ActorBank::init(arch.clone(), layout, env.num_agents, device)
 }
 
 /// A policy file of untrained actors, one per UAV of `env`.
 pub fn random_policy(arch: ActorArch, algorithm: &str, env: EnvConfig, seed: u64) -> Result<PolicyFile> {
-    let nets = random_nets(&arch, &env, seed, &Device::flex());
-    let actors = nets.iter().map(ActorNet::to_core).collect::<Result<Vec<_>>>()?;
+    let actors = random_nets(&arch, &env, seed, &Device::flex()).to_core()?;
     let meta = PolicyMeta {
         algorithm: algorithm.into(),
         arch,

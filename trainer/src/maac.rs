@@ -28,7 +28,7 @@ use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use fmaac_core::nn::ActorArch;
 use fmaac_core::{Action, EnvRng, ObsLayout};
 
-use crate::nets::actor::ActorNet;
+use crate::nets::actor::ActorBank;
 use crate::nets::advantage::advantage;
 use crate::nets::critic::{AttentionCritic, CriticShape, Dissimilarity, attention_regulariser};
 use crate::nets::dissimilarity::nonzero_fraction;
@@ -183,12 +183,14 @@ pub struct Maac {
     agents: usize,
     obs_dim: usize,
     device: Device,
-    actors: Vec<ActorNet>,
-    target_actors: Vec<ActorNet>,
+    actors: ActorBank,
+    target_actors: ActorBank,
     critic: AttentionCritic,
     target_critic: AttentionCritic,
     critic_optim: ModuleOptimizer,
-    actor_optims: Vec<ModuleOptimizer>,
+    /// One Adam over every actor: Adam works per element, so this is N
+    /// separate optimisers with the same settings.
+    actor_optim: ModuleOptimizer,
 }
 
 /// Agent-major `[agents, batch, dim]` tensor from an agent-major buffer.
@@ -203,11 +205,6 @@ fn one_hot(actions: &[u8], agents: usize, device: &Device) -> Tensor<3> {
         row[a as usize] = 1.0;
     }
     Tensor::from_data(TensorData::new(v, [agents, actions.len() / agents.max(1), Action::COUNT]), device)
-}
-
-/// Agent `i`'s `[batch, dim]` slice of an agent-major tensor.
-fn agent(t: &Tensor<3>, i: usize) -> Tensor<2> {
-    t.clone().narrow(0, i, 1).squeeze_dim::<2>(0)
 }
 
 fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
@@ -245,7 +242,7 @@ impl Maac {
         }
         let device = device.clone().autodiff();
         device.seed(seed);
-        let actors: Vec<ActorNet> = (0..agents).map(|_| ActorNet::init(hyper.actor.clone(), layout, &device)).collect();
+        let actors = ActorBank::init(hyper.actor.clone(), layout, agents, &device);
         let shape = CriticShape {
             agents,
             obs_dim: layout.len(),
@@ -260,9 +257,9 @@ impl Maac {
                 (hyper.critic_weight_decay > 0.0).then(|| WeightDecayConfig::new(hyper.critic_weight_decay as f32)),
             )
             .init();
-        let actor_optims = (0..agents).map(|_| AdamConfig::new().with_epsilon(1e-8).init()).collect();
+        let actor_optim = AdamConfig::new().with_epsilon(1e-8).init();
         Ok(Self {
-            target_actors: actors.iter().map(Module::valid).collect(),
+            target_actors: actors.valid(),
             target_critic: critic.valid(),
             obs_dim: layout.len(),
             hyper,
@@ -271,7 +268,7 @@ impl Maac {
             actors,
             critic,
             critic_optim,
-            actor_optims,
+            actor_optim,
         })
     }
 
@@ -280,32 +277,29 @@ impl Maac {
         &self.hyper
     }
 
-    /// The current actors (autodiff modules).
-    pub fn actors(&self) -> &[ActorNet] {
+    /// The current actors (an autodiff module).
+    pub fn actors(&self) -> &ActorBank {
         &self.actors
     }
 
     /// The actors in plain Rust, for a policy file or for rollouts.
     pub fn export_actors(&self) -> Result<Vec<fmaac_core::nn::Actor>> {
-        self.actors.iter().map(ActorNet::to_core).collect()
+        self.actors.to_core()
     }
 
     /// A snapshot of every network and optimiser.
     pub fn state(&self) -> Result<LearnerState> {
-        let mut modules = vec![("critic".to_string(), snapshot::save(&self.critic))];
-        modules.push(("target_critic".into(), snapshot::save(&self.target_critic)));
-        for (i, (a, t)) in self.actors.iter().zip(&self.target_actors).enumerate() {
-            modules.push((format!("actor{i}"), snapshot::save(a)));
-            modules.push((format!("target_actor{i}"), snapshot::save(t)));
-        }
+        let mut modules = vec![
+            ("actors".to_string(), snapshot::save(&self.actors)),
+            ("critic".to_string(), snapshot::save(&self.critic)),
+            ("target_actors".to_string(), snapshot::save(&self.target_actors)),
+            ("target_critic".to_string(), snapshot::save(&self.target_critic)),
+        ];
         let bytes = |o: &ModuleOptimizer, name: &str| -> Result<(String, Vec<u8>)> {
             let b = o.into_bytes().map_err(|e| anyhow::anyhow!("cannot serialise optimiser {name}: {e:?}"))?;
             Ok((name.to_string(), b.to_vec()))
         };
-        let mut optimizers = vec![bytes(&self.critic_optim, "critic")?];
-        for (i, o) in self.actor_optims.iter().enumerate() {
-            optimizers.push(bytes(o, &format!("actor{i}"))?);
-        }
+        let mut optimizers = vec![bytes(&self.actor_optim, "actors")?, bytes(&self.critic_optim, "critic")?];
         // By name, the order a checkpoint file reads them back in.
         modules.sort_by(|a, b| a.0.cmp(&b.0));
         optimizers.sort_by(|a, b| a.0.cmp(&b.0));
@@ -320,17 +314,11 @@ impl Maac {
         let critic = snapshot::load(self.critic.clone(), state.module("critic")?)?;
         let target_critic = snapshot::load(self.target_critic.clone(), state.module("target_critic")?)?;
         let critic_optim = load_optim(&self.critic_optim, "critic")?;
-        let mut actors = Vec::with_capacity(self.agents);
-        let mut target_actors = Vec::with_capacity(self.agents);
-        let mut actor_optims = Vec::with_capacity(self.agents);
-        for i in 0..self.agents {
-            actors.push(snapshot::load(self.actors[i].clone(), state.module(&format!("actor{i}"))?)?);
-            target_actors
-                .push(snapshot::load(self.target_actors[i].clone(), state.module(&format!("target_actor{i}"))?)?);
-            actor_optims.push(load_optim(&self.actor_optims[i], &format!("actor{i}"))?);
-        }
+        let actors = snapshot::load(self.actors.clone(), state.module("actors")?)?;
+        let target_actors = snapshot::load(self.target_actors.clone(), state.module("target_actors")?)?;
+        let actor_optim = load_optim(&self.actor_optim, "actors")?;
         (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
-        (self.actors, self.target_actors, self.actor_optims) = (actors, target_actors, actor_optims);
+        (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
         Ok(())
     }
 
@@ -344,13 +332,8 @@ impl Maac {
         let taken = one_hot(&batch.actions, n, &self.device);
 
         // Targets y_i, computed off the graph.
-        let mut next_actions = Vec::with_capacity(n * b);
-        let mut next_log_pi = Vec::with_capacity(n * b);
-        for (i, actor) in self.target_actors.iter().enumerate() {
-            let (a, lp) = sample_rows(&to_vec(log_softmax(actor.forward(agent(&next_obs, i)), 1)), rng);
-            next_actions.extend(a);
-            next_log_pi.extend(lp);
-        }
+        let (next_actions, next_log_pi) =
+            sample_rows(&to_vec(log_softmax(self.target_actors.forward(next_obs.clone()), 2)), rng);
         let next_actions = one_hot(&next_actions, n, &plain);
         let next_q = to_vec((self.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
         let y: Vec<f32> = (0..n * b)
@@ -379,62 +362,37 @@ impl Maac {
         let critic = std::mem::replace(&mut self.critic, self.target_critic.clone());
         self.critic = self.critic_optim.step(self.hyper.lr_critic, critic, g);
 
-        // Actor steps against the updated critic.
-        let obs_ad = obs.clone().autodiff();
-        let mut log_pi = Vec::with_capacity(n);
-        let mut logits = Vec::with_capacity(n);
-        let mut sampled = Vec::with_capacity(n * b);
-        for (i, actor) in self.actors.iter().enumerate() {
-            let l = actor.forward(agent(&obs_ad, i));
-            let lp = log_softmax(l.clone(), 1);
-            sampled.extend(sample_rows(&to_vec(lp.clone()), rng).0);
-            log_pi.push(lp);
-            logits.push(l);
-        }
-        let sampled = one_hot(&sampled, n, &plain);
+        // Actor steps against the updated critic, all agents at once: the
+        // loss is a sum of per-agent terms, each reaching only its actor.
+        let logits = self.actors.forward(obs.clone().autodiff());
+        let log_pi = log_softmax(logits.clone(), 2);
+        let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
         let judged = self.critic.valid().forward(obs, sampled.clone());
-        let mut actor_total: Option<Tensor<1>> = None;
-        let (mut actor_loss, mut entropy) = (0.0, 0.0);
-        for i in 0..n {
-            let chosen_onehot = agent(&sampled, i);
-            let lp_plain = log_pi[i].clone().inner();
-            let probs = lp_plain.clone().exp();
-            entropy -= to_vec((probs.clone() * lp_plain.clone()).sum_dim(1).mean())[0] as f64;
-            let adv = advantage(agent(&judged.q, i), probs, chosen_onehot.clone());
-            let chosen_plain = (lp_plain * chosen_onehot.clone()).sum_dim(1);
-            let weight = (chosen_plain.mul_scalar(alpha) - adv).autodiff();
-            let chosen = (log_pi[i].clone() * chosen_onehot.autodiff()).sum_dim(1);
-            let li = (chosen * weight).mean() + logits[i].clone().square().mean().mul_scalar(self.hyper.logit_reg);
-            actor_loss += to_vec(li.clone())[0] as f64;
-            actor_total = Some(match actor_total {
-                Some(t) => t + li,
-                None => li,
-            });
-        }
-        if let Some(total) = actor_total {
-            let mut all = total.backward();
-            let actors = std::mem::take(&mut self.actors);
-            self.actors = actors
-                .into_iter()
-                .zip(&mut self.actor_optims)
-                .map(|(actor, optim)| {
-                    let mut g = GradientsParams::from_module(&mut all, &actor);
-                    grads::clip_total_norm(&mut g, &actor, self.hyper.actor_clip);
-                    optim.step(self.hyper.lr_actor, actor, g)
-                })
-                .collect();
-        }
+        let lp_plain = log_pi.clone().inner();
+        let probs = lp_plain.clone().exp();
+        let entropy = -to_vec((probs.clone() * lp_plain.clone()).sum_dim(2).mean())[0] as f64;
+        let adv = advantage(judged.q.clone(), probs, sampled.clone());
+        let weight = (lp_plain * sampled.clone()).sum_dim(2).mul_scalar(alpha) - adv;
+        let chosen = (log_pi * sampled.autodiff()).sum_dim(2);
+        // Per agent: mean over the batch of each term, summed over agents.
+        let policy_term = (chosen * weight.autodiff()).sum().div_scalar(b as f64);
+        let logit_term = logits.square().sum().div_scalar((b * Action::COUNT) as f64).mul_scalar(self.hyper.logit_reg);
+        let actor_total = policy_term + logit_term;
+        let actor_loss = to_vec(actor_total.clone())[0] as f64;
+        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.actors);
+        grads::clip_per_agent(&mut g, &self.actors, n, self.hyper.actor_clip);
+        let actors = std::mem::replace(&mut self.actors, self.target_actors.clone());
+        self.actors = self.actor_optim.step(self.hyper.lr_actor, actors, g);
 
         // Targets follow.
         let tau = self.hyper.tau;
         self.target_critic = soft_update(self.target_critic.clone(), &self.critic, tau);
-        let targets = std::mem::take(&mut self.target_actors);
-        self.target_actors = targets.into_iter().zip(&self.actors).map(|(t, a)| soft_update(t, a, tau)).collect();
+        self.target_actors = soft_update(self.target_actors.clone(), &self.actors, tau);
 
         UpdateStats {
             critic_loss,
             actor_loss: actor_loss / n as f64,
-            policy_entropy: entropy / n as f64,
+            policy_entropy: entropy,
             attention_entropy: attention_entropy(&judged.weights),
             dissimilarity_nonzero: judged.dissimilarity.map(|w| nonzero_fraction(w) as f64),
             critic_grad_norm,

@@ -130,8 +130,9 @@ struct TrainArgs {
     /// mean and std.
     #[arg(long)]
     raw_rewards: bool,
-    /// Observations in world units instead of scaled (the default scales
-    /// them, standing in for the reference's input batch norm).
+    /// Observations in world units instead of scaled (training scales them
+    /// by default, even over a --config file, standing in for the
+    /// reference's input batch norm).
     #[arg(long)]
     raw_obs: bool,
     /// Where the networks train: `cpu` (burn's flex backend).
@@ -149,11 +150,9 @@ impl TrainArgs {
     fn config(&self) -> Result<TrainConfig> {
         let mut c = TrainConfig::paper(self.algo);
         let mut env = self.env.resolve(self.episode_len)?;
-        if self.env.config.is_none() {
-            env.obs_scaling = if self.raw_obs { ObsScaling::Raw } else { ObsScaling::Scaled };
-        } else if self.raw_obs {
-            env.obs_scaling = ObsScaling::Raw;
-        }
+        // Training scales observations (whatever a --config file says)
+        // unless told otherwise: the stand-in for the reference's batch norm.
+        env.obs_scaling = if self.raw_obs { ObsScaling::Raw } else { ObsScaling::Scaled };
         c.env = env;
         macro_rules! set {
             ($($field:ident).+ <- $flag:ident) => {

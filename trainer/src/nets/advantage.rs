@@ -3,16 +3,16 @@
 
 use burn::tensor::Tensor;
 
-/// The advantage of the chosen actions.
+/// The advantage of the chosen actions, over the last dimension.
 ///
 /// # Shapes
-/// - `q`: `[batch, actions]`, Q_i for every action of agent i
-/// - `probs`: `[batch, actions]`, pi_i(a | o_i)
-/// - `chosen`: `[batch, actions]`, one-hot of the sampled action
-/// - output: `[batch, 1]`
-pub fn advantage(q: Tensor<2>, probs: Tensor<2>, chosen: Tensor<2>) -> Tensor<2> {
-    let baseline = (q.clone() * probs).sum_dim(1);
-    (q * chosen).sum_dim(1) - baseline
+/// - `q`: `[.., actions]`, Q_i for every action of agent i
+/// - `probs`: `[.., actions]`, pi_i(a | o_i)
+/// - `chosen`: `[.., actions]`, one-hot of the sampled action
+/// - output: `[.., 1]`
+pub fn advantage<const D: usize>(q: Tensor<D>, probs: Tensor<D>, chosen: Tensor<D>) -> Tensor<D> {
+    let baseline = (q.clone() * probs).sum_dim(D - 1);
+    (q * chosen).sum_dim(D - 1) - baseline
 }
 
 #[cfg(test)]

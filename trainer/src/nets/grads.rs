@@ -6,7 +6,7 @@
 
 use burn::module::{Module, ModuleVisitor, Param, ParamId};
 use burn::optim::GradientsParams;
-use burn::tensor::Tensor;
+use burn::tensor::{Device, Tensor, TensorData};
 
 /// The ids of every float parameter of a module.
 pub fn param_ids<M: Module>(module: &M) -> Vec<ParamId> {
@@ -67,6 +67,53 @@ pub fn clip_total_norm<M: Module>(grads: &mut GradientsParams, module: &M, max_n
     norm
 }
 
+/// [`clip_total_norm`] for a module of `agents` networks stacked along
+/// dim 0 of every parameter (an [`super::actor::ActorBank`]): each agent's
+/// slices together are clipped at `max_norm`, as if each were its own
+/// module. Returns each agent's norm before clipping.
+pub fn clip_per_agent<M: Module>(grads: &mut GradientsParams, module: &M, agents: usize, max_norm: f64) -> Vec<f64> {
+    struct Squares<'a> {
+        grads: &'a GradientsParams,
+        agents: usize,
+        total: Vec<f64>,
+    }
+    impl ModuleVisitor for Squares<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            if let Some(g) = self.grads.get::<D>(param.id) {
+                let n = g.dims().iter().product::<usize>();
+                let per = g.square().reshape([self.agents, n / self.agents.max(1)]).sum_dim(1);
+                let v = per.into_data().try_to_vec::<f32>().unwrap_or_default();
+                for (t, x) in self.total.iter_mut().zip(v) {
+                    *t += x as f64;
+                }
+            }
+        }
+    }
+    struct Scale<'a> {
+        grads: &'a mut GradientsParams,
+        coef: Tensor<1>,
+    }
+    impl ModuleVisitor for Scale<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            if let Some(g) = self.grads.remove::<D>(param.id) {
+                let mut shape = [1usize; D];
+                shape[0] = self.coef.dims()[0];
+                self.grads.register(param.id, g * self.coef.clone().reshape(shape));
+            }
+        }
+    }
+    let mut sq = Squares { grads, agents, total: vec![0.0; agents] };
+    module.visit(&mut sq);
+    let norms: Vec<f64> = sq.total.iter().map(|s| s.sqrt()).collect();
+    let coef: Vec<f32> = norms.iter().map(|n| (max_norm / (n + 1e-6)).min(1.0) as f32).collect();
+    if coef.iter().any(|&c| c < 1.0) {
+        let device = module.devices().first().cloned().unwrap_or_else(Device::flex).inner();
+        let coef = Tensor::<1>::from_data(TensorData::new(coef, [agents]), &device);
+        module.visit(&mut Scale { grads, coef });
+    }
+    norms
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +139,21 @@ mod tests {
         scale(&mut grads, &layer, 0.5);
         assert!((total_norm(&grads, &layer) - 0.5).abs() < 1e-5);
         assert_eq!(param_ids(&layer).len(), 2);
+    }
+
+    #[test]
+    fn each_agent_is_clipped_on_its_own() {
+        use crate::nets::agent_linear::AgentLinear;
+        let device = Device::flex().autodiff();
+        let bank = AgentLinear::init(2, 2, 1, 2, true, &device);
+        // Agent 0 sees x = (3, 4), agent 1 x = (0.1, 0): loss = sum of outputs.
+        let x = Tensor::<3>::from_data(TensorData::new(vec![3.0f32, 4.0, 0.1, 0.0], [2, 1, 2]), &device);
+        let mut grads = GradientsParams::from_grads(bank.forward(x).sum().backward(), &bank);
+        let norms = clip_per_agent(&mut grads, &bank, 2, 2.0);
+        // Agent 0: dW = (3, 4), db = 1, norm sqrt 26; agent 1: sqrt(1.01).
+        assert!((norms[0] - 26f64.sqrt()).abs() < 1e-5 && (norms[1] - 1.01f64.sqrt()).abs() < 1e-5, "{norms:?}");
+        let after = clip_per_agent(&mut grads, &bank, 2, 10.0);
+        assert!((after[0] - 2.0).abs() < 1e-5, "agent 0 clipped to 2: {after:?}");
+        assert!((after[1] - 1.01f64.sqrt()).abs() < 1e-5, "agent 1 under the limit, untouched: {after:?}");
     }
 }
