@@ -506,4 +506,64 @@ mod tests {
             assert!(p[2 + i] > 0.5, "agent {i}: {p:?}");
         }
     }
+
+    /// A chain per agent: position 0..=6, start 3; action 3 steps right,
+    /// action 4 left, the others stay; reaching 6 pays 1 and restarts at 3,
+    /// every other step costs 0.01. The reward is 3 steps away, so the
+    /// critic must bootstrap through its targets. Data comes from the
+    /// learner's own (exploring) actors, as in training.
+    #[test]
+    fn learns_to_walk_a_chain_with_bootstrapped_targets() {
+        use fmaac_core::{ActMode, NeuralPolicy, Policy};
+        let agents = 2;
+        let layout = ObsLayout::new(1);
+        let d = layout.len();
+        let observe = |pos: &[usize]| -> Vec<f32> {
+            let mut o = vec![0.0; agents * d];
+            for (i, &x) in pos.iter().enumerate() {
+                o[i * d + x] = 1.0;
+            }
+            o
+        };
+        let hyper = MaacHyper { hidden: 32, heads: 2, tau: 0.05, gamma: 0.9, ..MaacHyper::fmaac() };
+        let mut learner = Maac::new(hyper, layout, agents, 2, &Device::flex()).unwrap();
+        let mut buffer = crate::replay::ReplayBuffer::new(agents, d, 10_000);
+        let mut rng = EnvRng::new(4);
+        let mut policy = NeuralPolicy::new(learner.export_actors().unwrap());
+        let (mut pos, mut probs, mut acts) = (vec![3usize; agents], vec![0.0; agents * 7], vec![Action::Hover; agents]);
+        let mut batch = Batch::default();
+        for step in 1..=3000 {
+            let obs = observe(&pos);
+            policy.act(&obs, &layout, ActMode::Sample, &mut rng, &mut probs, &mut acts);
+            let mut rewards = vec![-0.01f32; agents];
+            for (i, a) in acts.iter().enumerate() {
+                match *a as usize {
+                    3 => pos[i] += 1,
+                    4 => pos[i] = pos[i].saturating_sub(1),
+                    _ => {}
+                }
+                if pos[i] == 6 {
+                    rewards[i] = 1.0;
+                    pos[i] = 3;
+                }
+            }
+            let indices: Vec<u8> = acts.iter().map(|&a| a as u8).collect();
+            buffer.push(&obs, &indices, &rewards, &observe(&pos), false);
+            if step % 25 == 0 && buffer.len() >= 64 {
+                for _ in 0..2 {
+                    buffer.sample(64, false, &mut rng, &mut batch);
+                    learner.update(&batch, &mut rng);
+                }
+                policy = NeuralPolicy::new(learner.export_actors().unwrap());
+            }
+        }
+        for x in [3, 4, 5] {
+            let mut p = vec![0.0; agents * 7];
+            policy.probabilities(&observe(&[x; 2]), &layout, &mut p);
+            for (i, pi) in p.chunks_exact(7).enumerate() {
+                let best = (0..7).max_by(|&a, &b| pi[a].total_cmp(&pi[b])).unwrap();
+                assert_eq!(best, 3, "agent {i} at {x}: {pi:?}");
+            }
+        }
+    }
 }
