@@ -135,7 +135,8 @@ struct TrainArgs {
     /// reference's input batch norm).
     #[arg(long)]
     raw_obs: bool,
-    /// Where the networks train: `cpu` (burn's flex backend).
+    /// Where the networks train: `cpu` (burn's flex backend) or `wgpu`
+    /// (a GPU, in a build with `--features wgpu`).
     #[arg(long, default_value = "cpu")]
     device: String,
     /// No progress bar.
@@ -187,7 +188,11 @@ impl TrainArgs {
 fn device_of(name: &str) -> Result<burn::tensor::Device> {
     match name {
         "cpu" | "flex" => Ok(burn::tensor::Device::flex()),
-        other => anyhow::bail!("unknown --device {other:?}; this build trains on `cpu`"),
+        #[cfg(feature = "wgpu")]
+        "wgpu" | "gpu" => Ok(burn::tensor::Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        #[cfg(not(feature = "wgpu"))]
+        "wgpu" | "gpu" => anyhow::bail!("this build has no GPU backend; build the trainer with `--features wgpu`"),
+        other => anyhow::bail!("unknown --device {other:?}: `cpu` or `wgpu`"),
     }
 }
 
@@ -269,6 +274,9 @@ enum BenchCommand {
         /// Updates to time.
         #[arg(long, default_value_t = 20)]
         updates: usize,
+        /// `cpu` or `wgpu` (see `train --device`).
+        #[arg(long, default_value = "cpu")]
+        device: String,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -346,15 +354,9 @@ fn main() -> Result<()> {
                 );
             }
         }
-        Command::Bench(BenchCommand::Update { algo, batch, updates, json, env }) => {
-            let b = bench::update(
-                algo.hyper(),
-                algo.name(),
-                &env.resolve(None)?,
-                batch,
-                updates,
-                &burn::tensor::Device::flex(),
-            )?;
+        Command::Bench(BenchCommand::Update { algo, batch, updates, device, json, env }) => {
+            let device = device_of(&device)?;
+            let b = bench::update(algo.hyper(), algo.name(), &env.resolve(None)?, batch, updates, &device)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b)?);
             } else {
