@@ -1,8 +1,9 @@
 //! # fmaac-trainer
 //!
-//! The library behind the `trainer` binary: evaluation, benchmarks, policy
-//! I/O and the learners' burn networks. Library code never picks a device;
-//! it takes a `&Device`, and only `main` chooses.
+//! The library behind the `trainer` binary: training runs ([`train`]),
+//! the MAAC / F-MAAC update ([`maac`]) and its burn networks ([`nets`]),
+//! evaluation, benchmarks and policy I/O. Library code never picks a
+//! device; it takes a `&Device`, and only `main` chooses.
 
 pub mod bench;
 pub mod env_args;
