@@ -95,7 +95,10 @@ def main():
     ap.add_argument("--batch", type=int, default=1024)
     ap.add_argument("--updates", type=int, default=20)
     ap.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
+    ap.add_argument("--flush-denormal", action="store_true", help="torch.set_flush_denormal(True), as our trainer does")
     args = ap.parse_args()
+    if args.flush_denormal:
+        torch.set_flush_denormal(True)
     if args.threads:
         torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -167,6 +170,7 @@ def main():
         "impl": "pytorch-reference-structure",
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
+        "flush_denormal": args.flush_denormal,
         "agents": n,
         "obs_dim": dim,
         "batch": b,

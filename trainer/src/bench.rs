@@ -257,6 +257,18 @@ pub fn update(
     updates: usize,
     device: &burn::tensor::Device,
 ) -> Result<UpdateBench> {
+    // As training runs: denormals flushed.
+    crate::fpenv::with_flushed_denormals(|| update_flushed(hyper, algo, cfg, batch, updates, device))
+}
+
+fn update_flushed(
+    hyper: crate::maac::MaacHyper,
+    algo: &str,
+    cfg: &EnvConfig,
+    batch: usize,
+    updates: usize,
+    device: &burn::tensor::Device,
+) -> Result<UpdateBench> {
     let buffer = random_replay(cfg, 4 * batch, 7)?;
     let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
     let mut learner = crate::maac::Maac::new(hyper, layout, cfg.num_agents, 3, device)?;

@@ -8,6 +8,7 @@
 pub mod bench;
 pub mod env_args;
 pub mod eval;
+pub mod fpenv;
 pub mod init;
 pub mod io;
 pub mod maac;

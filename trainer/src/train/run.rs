@@ -179,7 +179,13 @@ fn policy_file(cfg: &TrainConfig, learner: &Maac, episodes: u64) -> Result<Polic
 /// `fresh` is the config of a new run; with `opts.resume` the folder's own
 /// config is used instead, `episodes` (when given) raising or lowering its
 /// budget.
+///
+/// Runs with denormal floats flushed to zero ([`crate::fpenv`]).
 pub fn train(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions) -> Result<RunSummary> {
+    crate::fpenv::with_flushed_denormals(|| run(dir, fresh, episodes, opts))
+}
+
+fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions) -> Result<RunSummary> {
     fs::create_dir_all(dir).with_context(|| format!("cannot create run folder {}", dir.display()))?;
     let (cfg, ckpt) = open(dir, fresh, opts.resume, episodes)?;
     remove_stale_temp_files(dir);
