@@ -258,40 +258,31 @@ pub fn update(
     device: &burn::tensor::Device,
 ) -> Result<UpdateBench> {
     // As training runs: denormals flushed.
-    crate::fpenv::with_flushed_denormals(|| update_flushed(hyper, algo, cfg, batch, updates, device))
-}
-
-fn update_flushed(
-    hyper: crate::maac::MaacHyper,
-    algo: &str,
-    cfg: &EnvConfig,
-    batch: usize,
-    updates: usize,
-    device: &burn::tensor::Device,
-) -> Result<UpdateBench> {
-    let buffer = random_replay(cfg, 4 * batch, 7)?;
-    let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
-    let mut learner = crate::maac::Maac::new(hyper, layout, cfg.num_agents, 3, device)?;
-    let mut rng = EnvRng::new(11);
-    let mut b = crate::replay::Batch::default();
-    let mut times = Vec::with_capacity(updates);
-    for k in 0..updates + 2 {
-        buffer.sample(batch, true, &mut rng, &mut b);
-        let start = Instant::now();
-        std::hint::black_box(learner.update(&b, &mut rng));
-        if k >= 2 {
-            times.push(start.elapsed().as_secs_f64() * 1e3);
+    crate::fpenv::with_flushed_denormals(|| {
+        let buffer = random_replay(cfg, 4 * batch, 7)?;
+        let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
+        let mut learner = crate::maac::Maac::new(hyper, layout, cfg.num_agents, 3, device)?;
+        let mut rng = EnvRng::new(11);
+        let mut b = crate::replay::Batch::default();
+        let mut times = Vec::with_capacity(updates);
+        for k in 0..updates + 2 {
+            buffer.sample(batch, true, &mut rng, &mut b);
+            let start = Instant::now();
+            std::hint::black_box(learner.update(&b, &mut rng));
+            if k >= 2 {
+                times.push(start.elapsed().as_secs_f64() * 1e3);
+            }
         }
-    }
-    let s = crate::stats::Summary::of(&times);
-    Ok(UpdateBench {
-        algo: algo.into(),
-        agents: cfg.num_agents,
-        obs_dim: layout.len(),
-        batch,
-        updates,
-        ms_per_update: s.median,
-        min_ms: s.min,
-        max_ms: s.max,
+        let s = crate::stats::Summary::of(&times);
+        Ok(UpdateBench {
+            algo: algo.into(),
+            agents: cfg.num_agents,
+            obs_dim: layout.len(),
+            batch,
+            updates,
+            ms_per_update: s.median,
+            min_ms: s.min,
+            max_ms: s.max,
+        })
     })
 }

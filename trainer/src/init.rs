@@ -7,7 +7,7 @@
 use anyhow::Result;
 use burn::tensor::Device;
 use fmaac_core::nn::ActorArch;
-use fmaac_core::{EnvConfig, ObsLayout, PolicyFile, PolicyMeta};
+use fmaac_core::{EnvConfig, ObsLayout, PolicyFile};
 
 use crate::nets::actor::ActorBank;
 
@@ -21,18 +21,7 @@ pub fn random_nets(arch: &ActorArch, env: &EnvConfig, seed: u64, device: &Device
 /// A policy file of untrained actors, one per UAV of `env`.
 pub fn random_policy(arch: ActorArch, algorithm: &str, env: EnvConfig, seed: u64) -> Result<PolicyFile> {
     let actors = random_nets(&arch, &env, seed, &Device::flex()).to_core()?;
-    let meta = PolicyMeta {
-        algorithm: algorithm.into(),
-        arch,
-        layout: ObsLayout::new(env.resolved_radar_slots()),
-        obs_scaling: env.obs_scaling,
-        agents_trained: env.num_agents,
-        env,
-        seed,
-        episodes: 0,
-        eval: None,
-    };
-    Ok(PolicyFile::new(meta, actors)?)
+    crate::io::policy_file(algorithm, arch, env, seed, 0, actors)
 }
 
 #[cfg(test)]

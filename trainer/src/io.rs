@@ -5,7 +5,8 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use fmaac_core::PolicyFile;
+use fmaac_core::nn::{Actor, ActorArch};
+use fmaac_core::{EnvConfig, ObsLayout, PolicyFile, PolicyMeta};
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder,
 /// flushed to disk, then renamed over `path`. A crash leaves either the old
@@ -31,6 +32,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn read_policy(path: &Path) -> Result<PolicyFile> {
     let bytes = fs::read(path).with_context(|| format!("cannot read policy file {}", path.display()))?;
     PolicyFile::from_bytes(&bytes).with_context(|| format!("policy file {} is not usable", path.display()))
+}
+
+/// A policy file of `actors` (one per UAV of `env`), with the metadata a
+/// consumer needs to run them.
+pub fn policy_file(
+    algorithm: &str,
+    arch: ActorArch,
+    env: EnvConfig,
+    seed: u64,
+    episodes: u64,
+    actors: Vec<Actor>,
+) -> Result<PolicyFile> {
+    let meta = PolicyMeta {
+        algorithm: algorithm.into(),
+        arch,
+        layout: ObsLayout::new(env.resolved_radar_slots()),
+        obs_scaling: env.obs_scaling,
+        agents_trained: env.num_agents,
+        env,
+        seed,
+        episodes,
+        eval: None,
+    };
+    Ok(PolicyFile::new(meta, actors)?)
 }
 
 /// Writes a policy file atomically.

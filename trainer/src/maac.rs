@@ -211,22 +211,18 @@ fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.inner().into_data().try_to_vec::<f32>().unwrap_or_default()
 }
 
-/// Samples one action per row of log-probabilities; returns the actions and
-/// their log-probabilities.
+/// Samples one action per row of log-probabilities (with core's
+/// [`fmaac_core::policy::choose`], as the rollouts do); returns the actions
+/// and their log-probabilities.
 fn sample_rows(log_probs: &[f32], rng: &mut EnvRng) -> (Vec<u8>, Vec<f32>) {
     log_probs
         .chunks_exact(Action::COUNT)
         .map(|lp| {
-            let mut u = rng.unit();
-            let mut pick = Action::COUNT - 1;
-            for (a, &l) in lp.iter().enumerate() {
-                let p = l.exp();
-                if u < p {
-                    pick = a;
-                    break;
-                }
-                u -= p;
+            let mut p = [0.0f32; Action::COUNT];
+            for (p, l) in p.iter_mut().zip(lp) {
+                *p = l.exp();
             }
+            let pick = fmaac_core::policy::choose(&p, fmaac_core::ActMode::Sample, rng) as usize;
             (pick as u8, lp[pick])
         })
         .unzip()

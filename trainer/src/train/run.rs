@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use burn::tensor::Device;
-use fmaac_core::{EnvRng, ObsLayout, PolicyFile, PolicyMeta};
+use fmaac_core::{EnvRng, ObsLayout, PolicyFile};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::checkpoint::{Checkpoint, Progress};
@@ -160,18 +160,8 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 fn policy_file(cfg: &TrainConfig, learner: &Maac, episodes: u64) -> Result<PolicyFile> {
-    let meta = PolicyMeta {
-        algorithm: cfg.algo.name().into(),
-        arch: cfg.hyper.actor.clone(),
-        layout: ObsLayout::new(cfg.env.resolved_radar_slots()),
-        obs_scaling: cfg.env.obs_scaling,
-        agents_trained: cfg.env.num_agents,
-        env: cfg.env.clone(),
-        seed: cfg.seed,
-        episodes,
-        eval: None,
-    };
-    Ok(PolicyFile::new(meta, learner.export_actors()?)?)
+    let (arch, env) = (cfg.hyper.actor.clone(), cfg.env.clone());
+    crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, learner.export_actors()?)
 }
 
 /// Trains (or resumes) the run in `dir` to its episode budget.
