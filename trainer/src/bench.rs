@@ -247,11 +247,10 @@ pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<c
     Ok(buffer)
 }
 
-/// Times `updates` MAAC / F-MAAC updates at `agents` agents and `batch`
-/// samples on `device`.
+/// Times `updates` updates of `algo`'s learner (the paper's settings) on
+/// `cfg`'s agents and observations, `batch` samples each, on `device`.
 pub fn update(
-    hyper: crate::maac::MaacHyper,
-    algo: &str,
+    algo: crate::train::Algo,
     cfg: &EnvConfig,
     batch: usize,
     updates: usize,
@@ -261,7 +260,8 @@ pub fn update(
     crate::fpenv::with_flushed_denormals(|| {
         let buffer = random_replay(cfg, 4 * batch, 7)?;
         let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
-        let mut learner = crate::maac::Maac::new(hyper, layout, cfg.num_agents, 3, device)?;
+        let run = crate::train::TrainConfig { env: cfg.clone(), seed: 3, ..crate::train::TrainConfig::paper(algo) };
+        let mut learner = crate::train::new_learner(&run, device)?;
         let mut rng = EnvRng::new(11);
         let mut b = crate::replay::Batch::default();
         let mut times = Vec::with_capacity(updates);
@@ -275,7 +275,7 @@ pub fn update(
         }
         let s = crate::stats::Summary::of(&times);
         Ok(UpdateBench {
-            algo: algo.into(),
+            algo: algo.name().into(),
             agents: cfg.num_agents,
             obs_dim: layout.len(),
             batch,

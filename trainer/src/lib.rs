@@ -6,11 +6,13 @@
 //! device; it takes a `&Device`, and only `main` chooses.
 
 pub mod bench;
+pub mod ddpg;
 pub mod env_args;
 pub mod eval;
 pub mod fpenv;
 pub mod init;
 pub mod io;
+pub mod learner;
 pub mod maac;
 pub mod nets;
 pub mod replay;

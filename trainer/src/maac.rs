@@ -24,17 +24,18 @@ use anyhow::{Result, bail};
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, decay::WeightDecayConfig};
 use burn::tensor::activation::log_softmax;
-use burn::tensor::{Bytes, Device, Tensor, TensorData};
+use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::nn::ActorArch;
 use fmaac_core::{Action, EnvRng, ObsLayout};
 
+use crate::learner::{Learner, LearnerState, UpdateStats};
 use crate::nets::actor::ActorBank;
 use crate::nets::advantage::advantage;
 use crate::nets::critic::{AttentionCritic, CriticShape, Dissimilarity, attention_regulariser};
 use crate::nets::dissimilarity::nonzero_fraction;
-use crate::nets::grads;
-use crate::nets::snapshot::{self, SavedParam};
+use crate::nets::snapshot;
 use crate::nets::soft_update::soft_update;
+use crate::nets::{agent_major, grads, one_hot, to_vec};
 use crate::replay::Batch;
 
 /// MAAC's hyperparameters (spec: algorithms.md; paper Table 5).
@@ -132,51 +133,6 @@ impl MaacHyper {
     }
 }
 
-/// What one update measured, for the training log.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct UpdateStats {
-    /// The critic's loss (MSE summed over agents, with the regulariser).
-    pub critic_loss: f64,
-    /// The actors' loss, averaged over agents.
-    pub actor_loss: f64,
-    /// Mean entropy of the actors' policies on the batch (nats).
-    pub policy_entropy: f64,
-    /// Mean entropy of the critic's attention over the other agents (nats).
-    pub attention_entropy: f64,
-    /// Fraction of non-zero dissimilarity weights (F-MAAC only).
-    pub dissimilarity_nonzero: Option<f64>,
-    /// The critic's gradient norm before clipping.
-    pub critic_grad_norm: f64,
-}
-
-/// Everything a checkpoint holds of a learner: named parameter sets and
-/// named optimiser states (burn's own byte format).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct LearnerState {
-    /// Parameters of each network, by name.
-    pub modules: Vec<(String, Vec<SavedParam>)>,
-    /// Optimiser states, by name.
-    pub optimizers: Vec<(String, Vec<u8>)>,
-}
-
-impl LearnerState {
-    fn module(&self, name: &str) -> Result<&[SavedParam]> {
-        self.modules
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, p)| &p[..])
-            .ok_or_else(|| anyhow::anyhow!("the checkpoint has no network {name}"))
-    }
-
-    fn optimizer(&self, name: &str) -> Result<Bytes> {
-        self.optimizers
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, b)| Bytes::from_bytes_vec(b.clone()))
-            .ok_or_else(|| anyhow::anyhow!("the checkpoint has no optimiser state {name}"))
-    }
-}
-
 /// Actors, critic, their targets and optimisers.
 pub struct Maac {
     hyper: MaacHyper,
@@ -191,24 +147,6 @@ pub struct Maac {
     /// One Adam over every actor: Adam works per element, so this is N
     /// separate optimisers with the same settings.
     actor_optim: ModuleOptimizer,
-}
-
-/// Agent-major `[agents, batch, dim]` tensor from an agent-major buffer.
-fn agent_major(data: &[f32], agents: usize, batch: usize, dim: usize, device: &Device) -> Tensor<3> {
-    Tensor::from_data(TensorData::new(data[..agents * batch * dim].to_vec(), [agents, batch, dim]), device)
-}
-
-/// One-hot rows `[agents, batch, 7]` of agent-major action indices.
-fn one_hot(actions: &[u8], agents: usize, device: &Device) -> Tensor<3> {
-    let mut v = vec![0.0f32; actions.len() * Action::COUNT];
-    for (row, &a) in v.chunks_exact_mut(Action::COUNT).zip(actions) {
-        row[a as usize] = 1.0;
-    }
-    Tensor::from_data(TensorData::new(v, [agents, actions.len() / agents.max(1), Action::COUNT]), device)
-}
-
-fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.inner().into_data().try_to_vec::<f32>().unwrap_or_default()
 }
 
 /// Samples one action per row of log-probabilities (with core's
@@ -277,49 +215,39 @@ impl Maac {
     pub fn actors(&self) -> &ActorBank {
         &self.actors
     }
+}
 
-    /// The actors in plain Rust, for a policy file or for rollouts.
-    pub fn export_actors(&self) -> Result<Vec<fmaac_core::nn::Actor>> {
+impl Learner for Maac {
+    fn export_actors(&self) -> Result<Vec<fmaac_core::nn::Actor>> {
         self.actors.to_core()
     }
 
-    /// A snapshot of every network and optimiser.
-    pub fn state(&self) -> Result<LearnerState> {
-        let mut modules = vec![
-            ("actors".to_string(), snapshot::save(&self.actors)),
-            ("critic".to_string(), snapshot::save(&self.critic)),
-            ("target_actors".to_string(), snapshot::save(&self.target_actors)),
-            ("target_critic".to_string(), snapshot::save(&self.target_critic)),
-        ];
-        let bytes = |o: &ModuleOptimizer, name: &str| -> Result<(String, Vec<u8>)> {
-            let b = o.into_bytes().map_err(|e| anyhow::anyhow!("cannot serialise optimiser {name}: {e:?}"))?;
-            Ok((name.to_string(), b.to_vec()))
-        };
-        let mut optimizers = vec![bytes(&self.actor_optim, "actors")?, bytes(&self.critic_optim, "critic")?];
-        // By name, the order a checkpoint file reads them back in.
-        modules.sort_by(|a, b| a.0.cmp(&b.0));
-        optimizers.sort_by(|a, b| a.0.cmp(&b.0));
-        Ok(LearnerState { modules, optimizers })
+    fn state(&self) -> Result<LearnerState> {
+        LearnerState::new(
+            vec![
+                ("actors", snapshot::save(&self.actors)),
+                ("critic", snapshot::save(&self.critic)),
+                ("target_actors", snapshot::save(&self.target_actors)),
+                ("target_critic", snapshot::save(&self.target_critic)),
+            ],
+            &[("actors", &self.actor_optim), ("critic", &self.critic_optim)],
+        )
     }
 
-    /// Puts a snapshot back; on error `self` is left as it was.
-    pub fn restore(&mut self, state: &LearnerState) -> Result<()> {
-        let load_optim = |o: &ModuleOptimizer, name: &str| -> Result<ModuleOptimizer> {
-            o.clone().from_bytes(state.optimizer(name)?).map_err(|e| anyhow::anyhow!("optimiser state {name}: {e:?}"))
-        };
+    fn restore(&mut self, state: &LearnerState) -> Result<()> {
         let critic = snapshot::load(self.critic.clone(), state.module("critic")?)?;
         let target_critic = snapshot::load(self.target_critic.clone(), state.module("target_critic")?)?;
-        let critic_optim = load_optim(&self.critic_optim, "critic")?;
+        let critic_optim = state.optimizer(&self.critic_optim, "critic")?;
         let actors = snapshot::load(self.actors.clone(), state.module("actors")?)?;
         let target_actors = snapshot::load(self.target_actors.clone(), state.module("target_actors")?)?;
-        let actor_optim = load_optim(&self.actor_optim, "actors")?;
+        let actor_optim = state.optimizer(&self.actor_optim, "actors")?;
         (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
         (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
         Ok(())
     }
 
     /// One update on `batch` (see the module docs).
-    pub fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
+    fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
         let (n, b, d) = (self.agents, batch.size, self.obs_dim);
         let alpha = 1.0 / self.hyper.reward_scale;
         let plain = self.device.clone().inner();
@@ -389,7 +317,7 @@ impl Maac {
             critic_loss,
             actor_loss: actor_loss / n as f64,
             policy_entropy: entropy,
-            attention_entropy: attention_entropy(&judged.weights),
+            attention_entropy: Some(attention_entropy(&judged.weights)),
             dissimilarity_nonzero: judged.dissimilarity.map(|w| nonzero_fraction(w) as f64),
             critic_grad_norm,
         }

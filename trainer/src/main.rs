@@ -11,7 +11,7 @@ use fmaac_core::{ActMode, ObsScaling};
 use fmaac_trainer::env_args::EnvArgs;
 use fmaac_trainer::eval::PolicySpec;
 use fmaac_trainer::nets::critic::Dissimilarity;
-use fmaac_trainer::train::{self, Algo, RunOptions, TrainConfig};
+use fmaac_trainer::train::{self, Algo, Hyper, RunOptions, TrainConfig};
 use fmaac_trainer::{bench, eval, init, io};
 
 /// mimalloc keeps freed tensor buffers for reuse; the system allocator
@@ -29,7 +29,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Train MAAC or F-MAAC: a run folder with the resolved config, a
+    /// Train F-MAAC, MAAC, MADDPG or DDPG: a run folder with the resolved config, a
     /// per-episode metrics log, checkpoints and the policy file.
     Train(Box<TrainArgs>),
     /// Evaluate a policy: episode metrics (Score, movement, collisions,
@@ -85,10 +85,11 @@ struct TrainArgs {
     /// Environments stepped together [default: 1; the reference MAAC: 12].
     #[arg(long)]
     envs: Option<usize>,
-    /// Environment steps between update cycles [default: 250].
+    /// Environment steps between update cycles [default: 250; MADDPG,
+    /// DDPG: 100].
     #[arg(long)]
     steps_per_update: Option<usize>,
-    /// Updates per cycle [default: 2].
+    /// Updates per cycle [default: 2; MADDPG, DDPG: 1].
     #[arg(long)]
     updates_per_cycle: Option<usize>,
     /// Minibatch size [default: 1024].
@@ -105,25 +106,25 @@ struct TrainArgs {
     /// [default: pre-activation for fmaac, off for maac].
     #[arg(long, value_enum)]
     dissimilarity: Option<Dissimilarity>,
-    /// Discount [default: 0.99].
+    /// Discount [default: 0.99; MADDPG, DDPG: 0.95].
     #[arg(long)]
     gamma: Option<f64>,
-    /// Soft-update rate [default: 0.001].
+    /// Soft-update rate [default: 0.001; MADDPG, DDPG: 0.01].
     #[arg(long)]
     tau: Option<f64>,
-    /// Critic learning rate [default: 0.001].
+    /// Critic learning rate [default: 0.001; MADDPG, DDPG: 0.01].
     #[arg(long)]
     lr_critic: Option<f64>,
-    /// Actor learning rate [default: 0.001].
+    /// Actor learning rate [default: 0.001; MADDPG, DDPG: 0.01].
     #[arg(long)]
     lr_actor: Option<f64>,
-    /// Reward scale (alpha = 1 / scale) [default: 100].
+    /// Reward scale (alpha = 1 / scale; MAAC, F-MAAC) [default: 100].
     #[arg(long)]
     reward_scale: Option<f64>,
     /// Critic width [default: 128].
     #[arg(long)]
     hidden: Option<usize>,
-    /// Attention heads [default: 4].
+    /// Attention heads (MAAC, F-MAAC) [default: 4].
     #[arg(long)]
     heads: Option<usize>,
     /// Sample rewards as they are instead of normalised by the buffer's
@@ -156,9 +157,14 @@ impl TrainArgs {
         env.obs_scaling = if self.raw_obs { ObsScaling::Raw } else { ObsScaling::Scaled };
         c.env = env;
         macro_rules! set {
-            ($($field:ident).+ <- $flag:ident) => {
+            ($field:ident <- $flag:ident) => {
                 if let Some(v) = self.$flag {
-                    c.$($field).+ = v;
+                    c.$field = v;
+                }
+            };
+            ($field:ident <- $flag:ident in $h:ident) => {
+                if let Some(v) = self.$flag {
+                    $h.$field = v;
                 }
             };
         }
@@ -170,14 +176,33 @@ impl TrainArgs {
         set!(batch <- batch);
         set!(buffer <- buffer);
         set!(checkpoint_every <- checkpoint_every);
-        set!(hyper.dissimilarity <- dissimilarity);
-        set!(hyper.gamma <- gamma);
-        set!(hyper.tau <- tau);
-        set!(hyper.lr_critic <- lr_critic);
-        set!(hyper.lr_actor <- lr_actor);
-        set!(hyper.reward_scale <- reward_scale);
-        set!(hyper.hidden <- hidden);
-        set!(hyper.heads <- heads);
+        match &mut c.hyper {
+            Hyper::Maac(h) => {
+                set!(dissimilarity <- dissimilarity in h);
+                set!(gamma <- gamma in h);
+                set!(tau <- tau in h);
+                set!(lr_critic <- lr_critic in h);
+                set!(lr_actor <- lr_actor in h);
+                set!(reward_scale <- reward_scale in h);
+                set!(hidden <- hidden in h);
+                set!(heads <- heads in h);
+            }
+            Hyper::Ddpg(h) => {
+                let maac_only = [
+                    ("--dissimilarity", self.dissimilarity.is_some()),
+                    ("--reward-scale", self.reward_scale.is_some()),
+                    ("--heads", self.heads.is_some()),
+                ];
+                if let Some((flag, _)) = maac_only.iter().find(|f| f.1) {
+                    anyhow::bail!("{flag} is a MAAC / F-MAAC setting; {} has none", self.algo.name());
+                }
+                set!(gamma <- gamma in h);
+                set!(tau <- tau in h);
+                set!(lr_critic <- lr_critic in h);
+                set!(lr_actor <- lr_actor in h);
+                set!(hidden <- hidden in h);
+            }
+        }
         c.normalise_rewards = !self.raw_rewards;
         c.validate()?;
         Ok(c)
@@ -356,7 +381,7 @@ fn main() -> Result<()> {
         }
         Command::Bench(BenchCommand::Update { algo, batch, updates, device, json, env }) => {
             let device = device_of(&device)?;
-            let b = bench::update(algo.hyper(), algo.name(), &env.resolve(None)?, batch, updates, &device)?;
+            let b = bench::update(algo, &env.resolve(None)?, batch, updates, &device)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b)?);
             } else {

@@ -5,25 +5,25 @@
 //! Small config: 2 UAVs, a 4 x 4 map without buildings, 200-step episodes,
 //! 4 environments, batch 128, an update cycle every 50 steps, tau 0.01 and
 //! reward scale 10 (alpha 0.1: with the paper's 0.01 the actors turn
-//! nearly deterministic within the first updates). About 1 600 updates.
+//! nearly deterministic within the first updates); 1 000 episodes, about
+//! 8 000 updates, ~100 s in a release build.
 //!
-//! **Ignored: it does not pass reliably.** Greedy mean return over 40
-//! unseen seeds (random play: -1.87), `trainer train` with these settings
-//! and `--seed 1..3`: -1.93, -1.45, -8.29 (sampling the policy instead:
-//! 0.64, 5.58, -1.17). With `--raw-rewards` and the paper's reward scale,
-//! seeds 1..4: -0.32, 1.70, -0.33, -5.39. An earlier build (actors as N
-//! separate modules, hence other initial weights) passed with 2.96 on
-//! seed 1: luck, not learning. In 1 600 updates the learner does not yet
-//! reliably beat random play here; `cargo test -p fmaac-trainer --test
-//! learning -- --ignored` runs it.
+//! The same run from the command line, and its evaluation:
+//! `trainer train --algo fmaac --agents 2 --map-size 4 --buildings 0
+//! --episode-len 200 --envs 4 --batch 128 --steps-per-update 50 --episodes
+//! 1000 --tau 0.01 --reward-scale 10 --seed S`, then `trainer eval --policy
+//! runs/fmaac-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
+//! --steps 200 --episodes 40 --seed 10000`. Greedy mean return for seeds
+//! 1..5: 14.97, 5.97, 8.73, 18.35, 15.82 (random play: -1.87; medians
+//! 8.9, 9.5, 4.0, 6.5, 11.5 against -0.84). With 200 episodes (1 600 updates)
+//! it was no better than random: the learner needs the updates.
 
 use burn::tensor::Device;
 use fmaac_core::{ActMode, EnvConfig, ObsScaling};
 use fmaac_trainer::eval::{LoadedPolicy, evaluate};
-use fmaac_trainer::train::{Algo, RunOptions, TrainConfig, train};
+use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
 
 #[test]
-#[ignore = "not reliable yet: see the module docs"]
 fn a_short_fmaac_run_beats_random_play() {
     let mut cfg = TrainConfig::paper(Algo::Fmaac);
     cfg.env = EnvConfig {
@@ -34,13 +34,13 @@ fn a_short_fmaac_run_beats_random_play() {
         obs_scaling: ObsScaling::Scaled,
         ..EnvConfig::default()
     };
-    cfg.episodes = 200;
+    cfg.episodes = 1000;
     cfg.envs = 4;
     cfg.batch = 128;
     cfg.steps_per_update = 50;
     cfg.checkpoint_every = 100;
-    cfg.hyper.tau = 0.01;
-    cfg.hyper.reward_scale = 10.0;
+    let Hyper::Maac(h) = &mut cfg.hyper else { unreachable!("F-MAAC has MAAC hyperparameters") };
+    (h.tau, h.reward_scale) = (0.01, 10.0);
     let dir = std::env::temp_dir().join(format!("fmaac-learning-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     let opts = RunOptions { resume: false, progress: false, device: Device::flex() };

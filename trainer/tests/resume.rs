@@ -7,10 +7,9 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use burn::tensor::Device;
-use fmaac_core::{EnvConfig, ObsLayout, ObsScaling};
-use fmaac_trainer::maac::Maac;
+use fmaac_core::{EnvConfig, ObsScaling};
 use fmaac_trainer::train::checkpoint::Checkpoint;
-use fmaac_trainer::train::{Algo, EpisodeRecord, RunOptions, TrainConfig, train};
+use fmaac_trainer::train::{Algo, EpisodeRecord, Hyper, RunOptions, TrainConfig, new_learner, train};
 
 /// A run small enough for a debug build: 2 UAVs, 40-step episodes.
 fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
@@ -29,8 +28,10 @@ fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
     c.steps_per_update = 20;
     c.buffer = 10_000;
     c.checkpoint_every = 2;
-    c.hyper.hidden = 16;
-    c.hyper.heads = 2;
+    match &mut c.hyper {
+        Hyper::Maac(h) => (h.hidden, h.heads) = (16, 2),
+        Hyper::Ddpg(h) => h.hidden = 16,
+    }
     c
 }
 
@@ -54,32 +55,40 @@ fn episodes_logged(dir: &Path) -> Vec<u64> {
 
 #[test]
 fn a_resumed_run_continues_with_its_state_restored() {
-    let d = dir("continue");
-    let first = train(&d, tiny(Algo::Fmaac, 4), None, &opts(false)).unwrap();
+    resumes(Algo::Fmaac);
+}
+
+#[test]
+fn a_resumed_maddpg_run_continues_with_its_state_restored() {
+    resumes(Algo::Maddpg);
+}
+
+fn resumes(algo: Algo) {
+    let d = dir(&format!("continue-{}", algo.name()));
+    let first = train(&d, tiny(algo, 4), None, &opts(false)).unwrap();
     assert_eq!(first.episodes, 4);
     let saved = Checkpoint::load(&d.join("checkpoint.safetensors")).unwrap();
     assert_eq!((saved.progress.episodes, saved.progress.updates), (4, first.updates));
     assert!(first.updates > 0, "the tiny run must update");
 
     // The checkpoint restores every network and optimiser exactly.
-    let cfg = tiny(Algo::Fmaac, 4);
-    let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
-    let mut fresh = Maac::new(cfg.hyper.clone(), layout, 2, 99, &Device::flex()).unwrap();
+    let cfg = TrainConfig { seed: 99, ..tiny(algo, 4) };
+    let mut fresh = new_learner(&cfg, &Device::flex()).unwrap();
     assert!(fresh.state().unwrap().modules != saved.learner.modules);
     fresh.restore(&saved.learner).unwrap();
     let restored = fresh.state().unwrap();
     assert!(restored.modules == saved.learner.modules, "networks and their ids come back");
-    let names = |s: &fmaac_trainer::maac::LearnerState| s.optimizers.iter().map(|o| o.0.clone()).collect::<Vec<_>>();
+    let names = |s: &fmaac_trainer::learner::LearnerState| s.optimizers.iter().map(|o| o.0.clone()).collect::<Vec<_>>();
     assert_eq!(names(&restored), names(&saved.learner));
 
     // A second session goes on to 6 episodes; the log has each once.
-    let second = train(&d, tiny(Algo::Maac, 999), Some(6), &opts(true)).unwrap();
+    let second = train(&d, tiny(algo, 999), Some(6), &opts(true)).unwrap();
     assert_eq!(second.episodes, 6);
     assert!(second.updates > first.updates);
     assert!(second.wall_seconds >= first.wall_seconds);
     assert_eq!(episodes_logged(&d), vec![1, 2, 3, 4, 5, 6]);
     let config: TrainConfig = serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap();
-    assert_eq!((config.algo, config.episodes), (Algo::Fmaac, 4), "config.json keeps the run's own config");
+    assert_eq!((config.algo, config.episodes), (algo, 4), "config.json keeps the run's own config");
     fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
     std::fs::remove_dir_all(d).ok();
 }

@@ -8,10 +8,13 @@ pub mod attention;
 pub mod critic;
 pub mod dissimilarity;
 pub mod grads;
+pub mod gumbel;
+pub mod mlp_critic;
 pub mod snapshot;
 pub mod soft_update;
 
 use burn::tensor::{Device, Tensor, TensorData};
+use fmaac_core::Action;
 
 /// A `[1, n, n]` agent-pair matrix: `on_self` where i = j, `on_others`
 /// elsewhere, broadcast over the batch by the attention and dissimilarity
@@ -19,4 +22,23 @@ use burn::tensor::{Device, Tensor, TensorData};
 pub(crate) fn pair_matrix(n: usize, on_self: f32, on_others: f32, device: &Device) -> Tensor<3> {
     let v: Vec<f32> = (0..n * n).map(|k| if k / n == k % n { on_self } else { on_others }).collect();
     Tensor::<2>::from_data(TensorData::new(v, [n, n]), device).unsqueeze::<3>()
+}
+
+/// Agent-major `[agents, batch, dim]` tensor from an agent-major buffer.
+pub(crate) fn agent_major(data: &[f32], agents: usize, batch: usize, dim: usize, device: &Device) -> Tensor<3> {
+    Tensor::from_data(TensorData::new(data[..agents * batch * dim].to_vec(), [agents, batch, dim]), device)
+}
+
+/// One-hot rows `[agents, batch, 7]` of agent-major action indices.
+pub(crate) fn one_hot(actions: &[u8], agents: usize, device: &Device) -> Tensor<3> {
+    let mut v = vec![0.0f32; actions.len() * Action::COUNT];
+    for (row, &a) in v.chunks_exact_mut(Action::COUNT).zip(actions) {
+        row[a as usize] = 1.0;
+    }
+    Tensor::from_data(TensorData::new(v, [agents, actions.len() / agents.max(1), Action::COUNT]), device)
+}
+
+/// The values of a tensor of any rank, off the graph.
+pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.inner().into_data().try_to_vec::<f32>().unwrap_or_default()
 }

@@ -15,7 +15,7 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow, bail};
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
-use crate::maac::LearnerState;
+use crate::learner::LearnerState;
 use crate::nets::snapshot::SavedParam;
 
 /// The `format` metadata value of a checkpoint.

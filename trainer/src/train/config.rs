@@ -6,6 +6,7 @@
 use anyhow::{Result, bail};
 use fmaac_core::EnvConfig;
 
+use crate::ddpg::DdpgHyper;
 use crate::maac::MaacHyper;
 
 /// The learners `trainer train` runs.
@@ -17,6 +18,10 @@ pub enum Algo {
     /// F-MAAC: sensor-fusion actors, attention critic with the
     /// dissimilarity layer.
     Fmaac,
+    /// MADDPG: MLP actors, one centralised MLP critic per agent.
+    Maddpg,
+    /// DDPG: each agent's critic sees only its own observation and action.
+    Ddpg,
 }
 
 impl Algo {
@@ -25,14 +30,51 @@ impl Algo {
         match self {
             Self::Maac => "maac",
             Self::Fmaac => "fmaac",
+            Self::Maddpg => "maddpg",
+            Self::Ddpg => "ddpg",
         }
     }
 
     /// The paper's hyperparameters for this algorithm.
-    pub fn hyper(self) -> MaacHyper {
+    pub fn hyper(self) -> Hyper {
         match self {
-            Self::Maac => MaacHyper::maac(),
-            Self::Fmaac => MaacHyper::fmaac(),
+            Self::Maac => Hyper::Maac(MaacHyper::maac()),
+            Self::Fmaac => Hyper::Maac(MaacHyper::fmaac()),
+            Self::Maddpg | Self::Ddpg => Hyper::Ddpg(DdpgHyper::paper()),
+        }
+    }
+
+    /// The attention-critic learners (MAAC, F-MAAC), against the baselines.
+    pub fn is_maac(self) -> bool {
+        matches!(self, Self::Maac | Self::Fmaac)
+    }
+}
+
+/// A learner's hyperparameters. Untagged in JSON: the two field sets
+/// differ, and a run's config stays readable as it was.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(untagged)]
+pub enum Hyper {
+    /// MAAC and F-MAAC.
+    Maac(MaacHyper),
+    /// MADDPG and DDPG.
+    Ddpg(DdpgHyper),
+}
+
+impl Hyper {
+    /// The actors' architecture.
+    pub fn actor(&self) -> &fmaac_core::nn::ActorArch {
+        match self {
+            Self::Maac(h) => &h.actor,
+            Self::Ddpg(h) => &h.actor,
+        }
+    }
+
+    /// Rejects settings that cannot train, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Self::Maac(h) => h.validate(),
+            Self::Ddpg(h) => h.validate(),
         }
     }
 }
@@ -49,9 +91,9 @@ pub struct TrainConfig {
     /// authors: 1). Each counts its own episodes.
     pub envs: usize,
     /// Environment steps, summed over the environments, between update
-    /// cycles (MAAC: 250).
+    /// cycles (MAAC: 250; MADDPG, DDPG: 100).
     pub steps_per_update: usize,
-    /// Updates per cycle (MAAC: 2).
+    /// Updates per cycle (MAAC: 2; MADDPG, DDPG: 1).
     pub updates_per_cycle: usize,
     /// Minibatch size (1024).
     pub batch: usize,
@@ -65,7 +107,7 @@ pub struct TrainConfig {
     /// Episodes between checkpoints.
     pub checkpoint_every: u64,
     /// The learner's hyperparameters.
-    pub hyper: MaacHyper,
+    pub hyper: Hyper,
     /// The environment (its `episode_len` is the training episode length).
     pub env: EnvConfig,
 }
@@ -80,8 +122,8 @@ impl TrainConfig {
             algo,
             episodes: 20_000,
             envs: 1,
-            steps_per_update: 250,
-            updates_per_cycle: 2,
+            steps_per_update: if algo.is_maac() { 250 } else { 100 },
+            updates_per_cycle: if algo.is_maac() { 2 } else { 1 },
             batch: 1024,
             buffer: 1_000_000,
             normalise_rewards: true,
@@ -113,9 +155,13 @@ impl TrainConfig {
         if self.checkpoint_every == 0 {
             bail!("checkpoint_every must be at least 1");
         }
-        let dv = self.hyper.dissimilarity != crate::nets::critic::Dissimilarity::Off;
-        if self.algo == Algo::Maac && dv {
-            bail!("MAAC has no dissimilarity layer; use --algo fmaac or --dissimilarity off");
+        match (&self.hyper, self.algo) {
+            (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
+                bail!("MAAC has no dissimilarity layer; use --algo fmaac or --dissimilarity off")
+            }
+            (Hyper::Maac(_), a) if !a.is_maac() => bail!("{} needs DDPG hyperparameters, not MAAC's", a.name()),
+            (Hyper::Ddpg(_), a) if a.is_maac() => bail!("{} needs MAAC hyperparameters, not DDPG's", a.name()),
+            _ => {}
         }
         Ok(())
     }
@@ -137,18 +183,29 @@ mod tests {
 
     #[test]
     fn paper_defaults_validate_and_bad_fields_are_named() {
-        for algo in [Algo::Maac, Algo::Fmaac] {
+        for algo in [Algo::Maac, Algo::Fmaac, Algo::Maddpg, Algo::Ddpg] {
             TrainConfig::paper(algo).validate().unwrap();
         }
         let mut c = TrainConfig::paper(Algo::Fmaac);
         c.batch = 0;
         assert!(c.validate().unwrap_err().to_string().contains("batch"));
         let mut c = TrainConfig::paper(Algo::Maac);
-        c.hyper.heads = 3;
+        c.hyper = Hyper::Maac(MaacHyper { heads: 3, ..MaacHyper::maac() });
         assert!(c.validate().unwrap_err().to_string().contains("heads"));
-        let mut c = TrainConfig::paper(Algo::Maac);
-        c.hyper.dissimilarity = crate::nets::critic::Dissimilarity::Paper;
+        c.hyper =
+            Hyper::Maac(MaacHyper { dissimilarity: crate::nets::critic::Dissimilarity::Paper, ..MaacHyper::maac() });
         assert!(c.validate().unwrap_err().to_string().contains("dissimilarity"));
+        c.hyper = Hyper::Ddpg(DdpgHyper::paper());
+        assert!(c.validate().unwrap_err().to_string().contains("DDPG"));
+        let mut c = TrainConfig::paper(Algo::Ddpg);
+        c.hyper = Hyper::Ddpg(DdpgHyper { tau: 2.0, ..DdpgHyper::paper() });
+        assert!(c.validate().unwrap_err().to_string().contains("tau"));
+        // Both hyperparameter sets read back as what they were.
+        for algo in [Algo::Maac, Algo::Ddpg] {
+            let c = TrainConfig::paper(algo);
+            let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+            assert_eq!(back, c);
+        }
         let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, TrainConfig::paper(Algo::Fmaac));

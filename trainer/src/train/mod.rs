@@ -13,5 +13,5 @@ pub mod config;
 pub mod rollout;
 mod run;
 
-pub use config::{Algo, TrainConfig};
-pub use run::{EpisodeRecord, RunOptions, RunSummary, train};
+pub use config::{Algo, Hyper, TrainConfig};
+pub use run::{EpisodeRecord, RunOptions, RunSummary, new_learner, train};

@@ -1,4 +1,4 @@
-//! The training loop of MAAC and F-MAAC, as the reference's main script:
+//! The training loop of every learner, as the reference's main script:
 //! K environments step together; every `steps_per_update` environment
 //! steps (summed over them), once the buffer holds a batch, the learner
 //! makes `updates_per_cycle` updates and the rollout actors are refreshed.
@@ -15,9 +15,11 @@ use fmaac_core::{EnvRng, ObsLayout, PolicyFile};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::checkpoint::{Checkpoint, Progress};
-use super::config::TrainConfig;
+use super::config::{Hyper, TrainConfig};
 use super::rollout::{Rollouts, derive_seed, stream};
-use crate::maac::{Maac, UpdateStats};
+use crate::ddpg::Ddpg;
+use crate::learner::{Learner, UpdateStats};
+use crate::maac::Maac;
 use crate::replay::{Batch, ReplayBuffer};
 
 /// One line of `metrics.jsonl`: a finished episode, and the mean of the
@@ -159,8 +161,21 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| s / n as f64)
 }
 
-fn policy_file(cfg: &TrainConfig, learner: &Maac, episodes: u64) -> Result<PolicyFile> {
-    let (arch, env) = (cfg.hyper.actor.clone(), cfg.env.clone());
+/// Fresh networks of the run's learner, initialised from its seed.
+pub fn new_learner(cfg: &TrainConfig, device: &Device) -> Result<Box<dyn Learner>> {
+    let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
+    let (n, seed) = (cfg.env.num_agents, derive_seed(cfg.seed, 0, 0));
+    Ok(match &cfg.hyper {
+        Hyper::Maac(h) => Box::new(Maac::new(h.clone(), layout, n, seed, device)?),
+        Hyper::Ddpg(h) => {
+            let centralised = cfg.algo == super::Algo::Maddpg;
+            Box::new(Ddpg::new(h.clone(), centralised, layout, n, seed, device)?)
+        }
+    })
+}
+
+fn policy_file(cfg: &TrainConfig, learner: &dyn Learner, episodes: u64) -> Result<PolicyFile> {
+    let (arch, env) = (cfg.hyper.actor().clone(), cfg.env.clone());
     crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, learner.export_actors()?)
 }
 
@@ -181,7 +196,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
     remove_stale_temp_files(dir);
     let n = cfg.env.num_agents;
     let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
-    let mut learner = Maac::new(cfg.hyper.clone(), layout, n, derive_seed(cfg.seed, 0, 0), &opts.device)?;
+    let mut learner = new_learner(&cfg, &opts.device)?;
     let mut progress = Progress::default();
     if let Some(c) = &ckpt {
         learner.restore(&c.learner).context("the checkpoint does not fit this run's networks")?;
@@ -252,7 +267,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
                 critic_loss: m(|s| s.critic_loss),
                 actor_loss: m(|s| s.actor_loss),
                 policy_entropy: m(|s| s.policy_entropy),
-                attention_entropy: m(|s| s.attention_entropy),
+                attention_entropy: mean(stats.iter().filter_map(|s| s.attention_entropy)),
                 dissimilarity_nonzero: mean(stats.iter().filter_map(|s| s.dissimilarity_nonzero)),
                 wall_seconds: progress.wall_seconds,
             };
@@ -275,12 +290,12 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             let ckpt =
                 Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner: learner.state()? };
             ckpt.save(&dir.join(CHECKPOINT))?;
-            crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, &learner, progress.episodes)?)?;
+            crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, learner.as_ref(), progress.episodes)?)?;
         }
     }
     bar.finish_and_clear();
     if ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes) && !dir.join(POLICY).exists() {
-        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, &learner, progress.episodes)?)?;
+        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, learner.as_ref(), progress.episodes)?)?;
     }
     let session_steps = progress.env_steps - base_steps;
     Ok(RunSummary {
