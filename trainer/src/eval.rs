@@ -60,6 +60,25 @@ impl PolicySpec {
     }
 }
 
+impl PolicySpec {
+    /// A short label for tables and figures: `random`, `heuristic`, the
+    /// run folder of a `policy.safetensors`, or else the file's stem.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Random => "random".into(),
+            Self::Heuristic => "heuristic".into(),
+            Self::File(path) => {
+                let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                let parent = path.parent().and_then(|p| p.file_name()).map(|s| s.to_string_lossy().into_owned());
+                match parent {
+                    Some(run) if stem == "policy" => run,
+                    _ => stem,
+                }
+            }
+        }
+    }
+}
+
 impl LoadedPolicy {
     fn name(&self) -> String {
         match self {
@@ -284,6 +303,10 @@ mod tests {
             assert!(json[key].is_number(), "{key}");
         }
         assert!("".parse::<PolicySpec>().is_err());
+        let label = |s: &str| s.parse::<PolicySpec>().unwrap().label();
+        assert_eq!(label("runs/fmaac-s1/policy.safetensors"), "fmaac-s1");
+        assert_eq!(label("www/policies/maac.safetensors"), "maac");
+        assert_eq!(label("heuristic"), "heuristic");
         let missing: PolicySpec = "no/such/file.safetensors".parse().unwrap();
         let err = format!("{:#}", missing.load().unwrap_err());
         assert!(err.contains("no/such/file.safetensors"), "{err}");

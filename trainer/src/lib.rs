@@ -15,6 +15,7 @@ pub mod io;
 pub mod learner;
 pub mod maac;
 pub mod nets;
+pub mod plot;
 pub mod replay;
 pub mod stats;
 pub mod train;

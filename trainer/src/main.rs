@@ -226,14 +226,14 @@ struct EvalArgs {
     /// The policy: `random`, `heuristic` (the scripted planner) or the path
     /// of a policy file. A file's actors set the RADAR slot count and
     /// observation scaling of the environment; more UAVs than actors reuse
-    /// them round-robin.
-    #[arg(long, default_value = "random")]
-    policy: PolicySpec,
-    /// Episodes to play.
-    #[arg(long, default_value_t = 10)]
+    /// them round-robin. Repeat it to compare several on the same episodes.
+    #[arg(long, default_values = ["random"])]
+    policy: Vec<PolicySpec>,
+    /// Episodes to play (the paper's protocol: 100).
+    #[arg(long, default_value_t = 100)]
     episodes: usize,
-    /// Steps per episode (the paper evaluates 3000).
-    #[arg(long, default_value_t = 1000)]
+    /// Steps per episode (the paper's protocol: 3000).
+    #[arg(long, default_value_t = 3000)]
     steps: u32,
     /// Seed of the first episode; episode i uses seed + i.
     #[arg(long, default_value_t = 0)]
@@ -241,9 +241,15 @@ struct EvalArgs {
     /// Sample actions from the policy instead of taking the most probable.
     #[arg(long)]
     sample: bool,
-    /// Print one JSON object instead of a table.
+    /// Print JSON instead of a table: the report of one policy, or an
+    /// array of reports.
     #[arg(long)]
     json: bool,
+    /// Also write into this folder `eval-LABEL.json` per policy and the
+    /// box plots of Score, movement, collisions and Score per 1000 m
+    /// (`boxplots.png`, `boxplots.svg`; the paper's Fig. 11).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
     #[command(flatten)]
     env: EnvArgs,
 }
@@ -338,14 +344,42 @@ fn main() -> Result<()> {
             );
         }
         Command::Eval(a) => {
-            let policy = a.policy.load()?;
-            let cfg = policy.adapt(a.env.resolve(Some(a.steps))?)?;
             let mode = if a.sample { ActMode::Sample } else { ActMode::Greedy };
-            let report = eval::evaluate(&cfg, &policy, mode, a.episodes, a.seed, a.json)?;
+            let base = a.env.resolve(Some(a.steps))?;
+            let mut reports = Vec::new();
+            for spec in &a.policy {
+                let policy = spec.load()?;
+                let cfg = policy.adapt(base.clone())?;
+                reports.push((spec.label(), eval::evaluate(&cfg, &policy, mode, a.episodes, a.seed, a.json)?));
+            }
+            if let Some(dir) = &a.out {
+                for (label, r) in &reports {
+                    io::write_atomic(
+                        &dir.join(format!("eval-{label}.json")),
+                        serde_json::to_string_pretty(r)?.as_bytes(),
+                    )?;
+                }
+                let [png, svg] = fmaac_trainer::plot::box_plots(&dir.join("boxplots"), &reports)?;
+                eprintln!(
+                    "wrote {}, {} and {} evaluation(s) to {}",
+                    png.display(),
+                    svg.display(),
+                    reports.len(),
+                    dir.display()
+                );
+            }
             if a.json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
+                let all: Vec<_> = reports.iter().map(|(_, r)| r).collect();
+                let text = if all.len() == 1 {
+                    serde_json::to_string_pretty(all[0])?
+                } else {
+                    serde_json::to_string_pretty(&all)?
+                };
+                println!("{text}");
             } else {
-                print!("{}", report.to_table());
+                for (_, r) in &reports {
+                    print!("{}", r.to_table());
+                }
             }
         }
         Command::Bench(BenchCommand::Env { steps, json, env }) => {
