@@ -6,9 +6,11 @@
 //! device; it takes a `&Device`, and only `main` chooses.
 
 pub mod bench;
+pub mod compare;
 pub mod ddpg;
 pub mod env_args;
 pub mod eval;
+pub mod experiment;
 pub mod fpenv;
 pub mod init;
 pub mod io;

@@ -11,6 +11,7 @@ use fmaac_core::{ActMode, ObsScaling};
 use fmaac_trainer::env_args::EnvArgs;
 use fmaac_trainer::eval::PolicySpec;
 use fmaac_trainer::nets::critic::Dissimilarity;
+use fmaac_trainer::train::many::{Job, Start};
 use fmaac_trainer::train::{self, Algo, Hyper, RunOptions, TrainConfig};
 use fmaac_trainer::{bench, eval, init, io};
 
@@ -53,6 +54,13 @@ enum Command {
         #[command(flatten)]
         env: EnvArgs,
     },
+    /// Compare runs: reward curves (Fig. 9 / 10 style, mean and 95% band
+    /// over seeds), each run's policy evaluated (Table 7 style markdown
+    /// table, Fig. 11 box plots), all written into --out.
+    Compare(CompareArgs),
+    /// Run one of the paper's experiments: train every learner on every
+    /// seed (resuming what is there), then compare. Re-run to continue.
+    Experiment(ExperimentArgs),
     /// Validate a policy file and print its metadata as JSON.
     Inspect {
         /// The policy file.
@@ -80,8 +88,15 @@ struct TrainArgs {
     #[arg(long)]
     episode_len: Option<u32>,
     /// Seed of the run [default: 1].
-    #[arg(long)]
+    #[arg(long, conflicts_with = "seeds")]
     seed: Option<u64>,
+    /// Several runs, one per seed (comma-separated), each in its own
+    /// folder: runs/ALGO-sSEED, or --out/ALGO-sSEED.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    seeds: Vec<u64>,
+    /// With --seeds: runs trained at once (1: one after another).
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
     /// Environments stepped together [default: 1; the reference MAAC: 12].
     #[arg(long)]
     envs: Option<usize>,
@@ -254,6 +269,92 @@ struct EvalArgs {
     env: EnvArgs,
 }
 
+/// How `compare` and `experiment` smooth and evaluate.
+#[derive(clap::Args, Debug)]
+struct CompareFlags {
+    /// Episodes in the moving average of the reward curves.
+    #[arg(long, default_value_t = 100)]
+    window: usize,
+    /// Evaluation episodes per run (the paper: 100; 0: curves only).
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Steps per evaluation episode (the paper: 3000).
+    #[arg(long, default_value_t = 3000)]
+    eval_steps: u32,
+    /// Seed of the first evaluation episode (the same episodes for every
+    /// policy).
+    #[arg(long, default_value_t = 1_000_000)]
+    eval_seed: u64,
+    /// Leave out the random and scripted-planner reference rows.
+    #[arg(long)]
+    no_references: bool,
+}
+
+impl CompareFlags {
+    fn options(&self, quiet: bool) -> fmaac_trainer::compare::CompareOptions {
+        fmaac_trainer::compare::CompareOptions {
+            window: self.window,
+            eval_episodes: self.eval_episodes,
+            eval_steps: self.eval_steps,
+            eval_seed: self.eval_seed,
+            references: !self.no_references,
+            quiet,
+        }
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct CompareArgs {
+    /// Run folders (from `trainer train`); runs of the same learner are
+    /// its seeds.
+    #[arg(required = true)]
+    runs: Vec<std::path::PathBuf>,
+    /// Where the figures, tables and evaluations go.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    #[command(flatten)]
+    flags: CompareFlags,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct ExperimentArgs {
+    /// Which experiment.
+    #[arg(value_enum)]
+    experiment: fmaac_trainer::experiment::Experiment,
+    /// Training episodes per run [default: the paper's: 20000 for fig9
+    /// and table7, 150000 for fig10].
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Seeds (comma-separated).
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [1, 2])]
+    seeds: Vec<u64>,
+    /// Steps per training episode.
+    #[arg(long, default_value_t = 1000)]
+    episode_len: u32,
+    /// Environments stepped together per run (the paper's authors: 1).
+    #[arg(long, default_value_t = 1)]
+    envs: usize,
+    /// Runs trained at once.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Folder of the runs and results [default: runs/EXPERIMENT].
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// `cpu` or `wgpu` (see `train --device`).
+    #[arg(long, default_value = "cpu")]
+    device: String,
+    #[command(flatten)]
+    flags: CompareFlags,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    env: EnvArgs,
+}
+
 /// Actor architectures `trainer bench actor` can time.
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum ArchName {
@@ -324,12 +425,43 @@ fn arch_of(arch: ArchName) -> (ActorArch, &'static str) {
     }
 }
 
+/// The table (when there is one) and the files a comparison wrote.
+fn print_comparison(report: &fmaac_trainer::compare::CompareReport) {
+    print!("{}", report.table_markdown);
+    for f in &report.files {
+        eprintln!("wrote {}", f.display());
+    }
+}
+
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Train(a) => {
             let device = device_of(&a.device)?;
             let cfg = a.config()?;
-            let opts = RunOptions { resume: a.resume, progress: !a.quiet, device };
+            if !a.seeds.is_empty() {
+                let start = if a.resume { Start::Resume } else { Start::Fresh };
+                let parent = a.out.clone().unwrap_or_else(|| "runs".into());
+                let jobs: Vec<Job> = a
+                    .seeds
+                    .iter()
+                    .map(|&seed| Job {
+                        dir: parent.join(format!("{}-s{seed}", cfg.algo.name())),
+                        config: TrainConfig { seed, ..cfg.clone() },
+                        start,
+                    })
+                    .collect();
+                for s in train::many::train_all(&jobs, a.jobs, !a.quiet, &device)? {
+                    eprintln!(
+                        "trained {} episodes in {:.0} s; recent mean episode reward {:.3}; policy: {}",
+                        s.episodes,
+                        s.wall_seconds,
+                        s.recent_mean_reward,
+                        s.policy.display()
+                    );
+                }
+                return Ok(());
+            }
+            let opts = RunOptions::new(a.resume, !a.quiet, device);
             let out = a.out.clone().unwrap_or_else(|| format!("runs/{}-s{}", cfg.algo.name(), cfg.seed).into());
             let summary = train::train(&out, cfg, a.episodes, &opts)?;
             eprintln!(
@@ -430,6 +562,30 @@ fn main() -> Result<()> {
             let file = init::random_policy(a, name, env.resolve(None)?, seed)?;
             io::write_policy(&out, &file)?;
             println!("wrote {} untrained {name} actors to {}", file.actors.len(), out.display());
+        }
+        Command::Compare(a) => {
+            let report = fmaac_trainer::compare::compare(&a.runs, &a.out, &a.flags.options(a.quiet))?;
+            print_comparison(&report);
+        }
+        Command::Experiment(a) => {
+            let exp = a.experiment;
+            let mut env = a.env.resolve(Some(a.episode_len))?;
+            env.obs_scaling = ObsScaling::Scaled;
+            let opts = fmaac_trainer::experiment::ExperimentOptions {
+                episodes: a.episodes,
+                seeds: a.seeds.clone(),
+                out: a.out.clone().unwrap_or_else(|| format!("runs/{}", exp.name()).into()),
+                env,
+                envs: a.envs,
+                parallel: a.jobs,
+                progress: !a.quiet,
+                device: device_of(&a.device)?,
+                compare: a.flags.options(a.quiet),
+            };
+            let command: Vec<String> = std::iter::once("trainer".to_string()).chain(std::env::args().skip(1)).collect();
+            io::write_atomic(&opts.out.join("command.txt"), format!("{}\n", command.join(" ")).as_bytes())?;
+            let report = fmaac_trainer::experiment::run(exp, &opts)?;
+            print_comparison(&report);
         }
         Command::Inspect { policy } => {
             let file = io::read_policy(&policy)?;

@@ -198,7 +198,7 @@ fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, reports: &[(Str
 }
 
 /// One line of a curve figure: a mean and a band around it.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Band {
     /// Legend label.
     pub label: String,

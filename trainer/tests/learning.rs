@@ -43,7 +43,7 @@ fn a_short_fmaac_run_beats_random_play() {
     (h.tau, h.reward_scale) = (0.01, 10.0);
     let dir = std::env::temp_dir().join(format!("fmaac-learning-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
-    let opts = RunOptions { resume: false, progress: false, device: Device::flex() };
+    let opts = RunOptions::new(false, false, Device::flex());
     let run = train(&dir, cfg.clone(), None, &opts).unwrap();
     let policy = fmaac_trainer::io::read_policy(&run.policy).unwrap();
 

@@ -42,7 +42,7 @@ fn dir(name: &str) -> PathBuf {
 }
 
 fn opts(resume: bool) -> RunOptions {
-    RunOptions { resume, progress: false, device: Device::flex() }
+    RunOptions::new(resume, false, Device::flex())
 }
 
 fn episodes_logged(dir: &Path) -> Vec<u64> {

@@ -10,6 +10,7 @@
 
 pub mod checkpoint;
 pub mod config;
+pub mod many;
 pub mod rollout;
 mod run;
 

@@ -67,6 +67,16 @@ pub struct RunOptions {
     pub progress: bool,
     /// Where the networks live.
     pub device: Device,
+    /// Draw the bar in this group (runs in parallel), labelled with the
+    /// run folder's name.
+    pub bars: Option<indicatif::MultiProgress>,
+}
+
+impl RunOptions {
+    /// A fresh run (or `resume`), with or without a bar, on `device`.
+    pub fn new(resume: bool, progress: bool, device: Device) -> Self {
+        Self { resume, progress, device, bars: None }
+    }
 }
 
 /// What a finished `train` reports.
@@ -211,11 +221,18 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         .open(dir.join(METRICS))
         .with_context(|| format!("cannot open {}", dir.join(METRICS).display()))?;
 
-    let bar = if opts.progress { ProgressBar::new(cfg.episodes) } else { ProgressBar::hidden() };
+    let bar = match (&opts.bars, opts.progress) {
+        (_, false) => ProgressBar::hidden(),
+        (Some(group), true) => group.add(ProgressBar::new(cfg.episodes)),
+        (None, true) => ProgressBar::new(cfg.episodes),
+    };
     bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  ETA {eta}")
+        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} episodes  {msg}  ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    if opts.bars.is_some() {
+        bar.set_prefix(dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    }
     bar.set_position(progress.episodes);
     bar.reset_eta();
 

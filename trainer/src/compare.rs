@@ -1,0 +1,369 @@
+//! `trainer compare`: several runs side by side, as the paper shows them.
+//!
+//! - Fig. 9 / Fig. 10: each run's mean episode reward, smoothed by a
+//!   trailing moving average; the runs of one learner (its seeds) averaged,
+//!   with a 95% confidence band of that mean (Student's t over the seeds).
+//! - Table 7: each run's policy evaluated greedily (the paper: 100 episodes
+//!   x 3000 steps), per learner the mean over its seeds of Score, movement,
+//!   collisions and Score per 1000 m, with the spread across seeds; random
+//!   play and the scripted planner on the same episodes as references.
+//! - Fig. 11: box plots of the pooled evaluation episodes.
+//!
+//! Runs are grouped by [`run_label`]: the algorithm, and for F-MAAC a
+//! dissimilarity layer other than the default.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use fmaac_core::ActMode;
+use serde::Serialize;
+
+use crate::eval::{EvalReport, LoadedPolicy, evaluate};
+use crate::nets::critic::Dissimilarity;
+use crate::plot::{self, Band};
+use crate::train::{Algo, EpisodeRecord, Hyper, TrainConfig};
+
+/// How `compare` smooths and evaluates.
+#[derive(Clone, Debug)]
+pub struct CompareOptions {
+    /// Episodes in the moving average of the curves.
+    pub window: usize,
+    /// Evaluation episodes per run (0: curves only).
+    pub eval_episodes: usize,
+    /// Steps per evaluation episode.
+    pub eval_steps: u32,
+    /// Seed of the first evaluation episode.
+    pub eval_seed: u64,
+    /// Also evaluate random play and the scripted planner.
+    pub references: bool,
+    /// No progress bars.
+    pub quiet: bool,
+}
+
+impl Default for CompareOptions {
+    fn default() -> Self {
+        Self { window: 100, eval_episodes: 100, eval_steps: 3000, eval_seed: 1_000_000, references: true, quiet: false }
+    }
+}
+
+/// One run folder, read back.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its config.
+    pub config: TrainConfig,
+    /// Its episodes.
+    pub log: Vec<EpisodeRecord>,
+}
+
+impl Run {
+    /// Reads `config.json` and `metrics.jsonl` of `dir`.
+    pub fn read(dir: &Path) -> Result<Self> {
+        let cfg_path = dir.join("config.json");
+        let text = fs::read_to_string(&cfg_path).with_context(|| format!("{} is not a run folder", dir.display()))?;
+        let config: TrainConfig =
+            serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", cfg_path.display()))?;
+        let log_path = dir.join("metrics.jsonl");
+        let text = fs::read_to_string(&log_path).with_context(|| format!("cannot read {}", log_path.display()))?;
+        let log = text
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .enumerate()
+            .map(|(k, l)| {
+                serde_json::from_str(l)
+                    .with_context(|| format!("{} line {} is not an episode", log_path.display(), k + 1))
+            })
+            .collect::<Result<Vec<EpisodeRecord>>>()?;
+        Ok(Self { dir: dir.to_path_buf(), config, log })
+    }
+
+    /// The folder's name.
+    pub fn name(&self) -> String {
+        self.dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| self.dir.display().to_string())
+    }
+}
+
+/// The learner a run belongs to: `fmaac`, `maac`, `maddpg`, `ddpg`, or
+/// `fmaac (DV paper)` / `fmaac (DV off)` for the ablation.
+pub fn run_label(cfg: &TrainConfig) -> String {
+    match (&cfg.hyper, cfg.algo) {
+        (Hyper::Maac(h), Algo::Fmaac) if h.dissimilarity != Dissimilarity::PreActivation => {
+            let dv = match h.dissimilarity {
+                Dissimilarity::Paper => "paper",
+                Dissimilarity::Off => "off",
+                Dissimilarity::PreActivation => "pre-activation",
+            };
+            format!("fmaac (DV {dv})")
+        }
+        (_, algo) => algo.name().to_string(),
+    }
+}
+
+/// Trailing moving average over `window` values (shorter at the start).
+pub fn smooth(values: &[f64], window: usize) -> Vec<f64> {
+    let w = window.max(1);
+    let mut sum = 0.0;
+    values
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            sum += v;
+            if k >= w {
+                sum -= values[k - w];
+            }
+            sum / (k + 1).min(w) as f64
+        })
+        .collect()
+}
+
+/// The 97.5% quantile of Student's t with `df` degrees of freedom (the
+/// half-width factor of a 95% interval).
+pub fn t975(df: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::NAN,
+        1..=30 => TABLE[df - 1],
+        31..=60 => 2.0,
+        _ => 1.96,
+    }
+}
+
+/// Mean and 95% band of the runs' smoothed curves, over the episodes all of
+/// them reached. One run gives a band of zero width.
+pub fn band(label: &str, runs: &[&Run], window: usize) -> Band {
+    let curves: Vec<Vec<f64>> =
+        runs.iter().map(|r| smooth(&r.log.iter().map(|e| e.mean_episode_reward).collect::<Vec<_>>(), window)).collect();
+    let len = curves.iter().map(Vec::len).min().unwrap_or(0);
+    let n = curves.len();
+    let mut b = Band { label: format!("{label} ({n} seed{})", if n == 1 { "" } else { "s" }), ..Band::default() };
+    for k in 0..len {
+        let column: Vec<f64> = curves.iter().map(|c| c[k]).collect();
+        let s = crate::stats::Summary::of(&column);
+        let half = if n > 1 { t975(n - 1) * s.std / (n as f64).sqrt() } else { 0.0 };
+        b.x.push((k + 1) as f64);
+        b.mean.push(s.mean);
+        b.lo.push(s.mean - half);
+        b.hi.push(s.mean + half);
+    }
+    b
+}
+
+/// A Table 7 row: per-seed means of the evaluation, then their mean and
+/// standard deviation across seeds.
+#[derive(Clone, Debug, Serialize)]
+pub struct TableRow {
+    /// Learner (or `random`, `heuristic`).
+    pub label: String,
+    /// Runs (seeds) evaluated.
+    pub runs: usize,
+    /// Training episodes of the runs (smallest).
+    pub episodes: u64,
+    /// Score: mean over seeds, std across seeds.
+    pub score: (f64, f64),
+    /// Movement (m).
+    pub movement: (f64, f64),
+    /// Collisions.
+    pub collisions: (f64, f64),
+    /// Score per 1000 m.
+    pub score_per_1000m: (f64, f64),
+}
+
+fn row(label: &str, episodes: u64, reports: &[&EvalReport]) -> TableRow {
+    let across = |f: fn(&EvalReport) -> f64| {
+        let s = crate::stats::Summary::of(&reports.iter().map(|r| f(r)).collect::<Vec<_>>());
+        (s.mean, s.std)
+    };
+    TableRow {
+        label: label.to_string(),
+        runs: reports.len(),
+        episodes,
+        score: across(|r| r.means.score_mean),
+        movement: across(|r| r.means.movement_mean),
+        collisions: across(|r| r.means.collisions_mean),
+        score_per_1000m: across(|r| r.means.score_per_1000m_mean),
+    }
+}
+
+/// The rows as a markdown table (Table 7 style).
+pub fn markdown(rows: &[TableRow], eval_episodes: usize, eval_steps: u32) -> String {
+    let mut s = format!(
+        "Greedy evaluation, {eval_episodes} episodes x {eval_steps} steps per run; mean over runs (seeds) \
+         ± standard deviation across them.\n\n"
+    );
+    s += "| policy | runs | training episodes | Score | movement (m) | collisions | Score per 1000 m |\n";
+    s += "|---|---:|---:|---:|---:|---:|---:|\n";
+    for r in rows {
+        let f = |(m, sd): (f64, f64)| if r.runs > 1 { format!("{m:.2} ± {sd:.2}") } else { format!("{m:.2}") };
+        let episodes = if r.episodes == 0 { "-".to_string() } else { r.episodes.to_string() };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            r.label,
+            r.runs,
+            episodes,
+            f(r.score),
+            f(r.movement),
+            f(r.collisions),
+            f(r.score_per_1000m)
+        );
+    }
+    s
+}
+
+/// What `compare` wrote.
+#[derive(Clone, Debug, Serialize)]
+pub struct CompareReport {
+    /// The reward curves (mean and band per learner).
+    pub curves: Vec<Band>,
+    /// Table 7 rows (empty without evaluations).
+    pub table: Vec<TableRow>,
+    /// The same as markdown (empty without evaluations).
+    pub table_markdown: String,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Compares the runs in `dirs`, writing into `out`: `rewards.png/.svg`,
+/// and with evaluations `table.md`, `boxplots.png/.svg` and
+/// `eval/RUN.json`; `compare.json` holds the numbers behind them all.
+pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<CompareReport> {
+    if dirs.is_empty() {
+        bail!("no run folders to compare");
+    }
+    let runs = dirs.iter().map(|d| Run::read(d)).collect::<Result<Vec<_>>>()?;
+    let mut labels: Vec<String> = Vec::new();
+    for r in &runs {
+        let l = run_label(&r.config);
+        if !labels.contains(&l) {
+            labels.push(l);
+        }
+    }
+    let group = |l: &str| runs.iter().filter(|r| run_label(&r.config) == l).collect::<Vec<_>>();
+    fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut files = Vec::new();
+
+    let curves: Vec<Band> = labels.iter().map(|l| band(l, &group(l), opts.window)).collect();
+    let title = format!("Mean episode reward (moving average of {} episodes; 95% band over seeds)", opts.window);
+    files.extend(plot::curves(&out.join("rewards"), &title, "mean episode reward", &curves)?);
+
+    let mut table = Vec::new();
+    let mut table_markdown = String::new();
+    if opts.eval_episodes > 0 {
+        let mut pooled: Vec<(String, EvalReport)> = Vec::new();
+        let mut by_label: Vec<(String, u64, Vec<EvalReport>)> = Vec::new();
+        for l in &labels {
+            let mut reports = Vec::new();
+            for r in group(l) {
+                let path = r.dir.join("policy.safetensors");
+                let policy = LoadedPolicy::Neural(path.display().to_string(), Box::new(crate::io::read_policy(&path)?));
+                let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..r.config.env.clone() };
+                let env = policy.adapt(env)?;
+                let rep = evaluate(&env, &policy, ActMode::Greedy, opts.eval_episodes, opts.eval_seed, opts.quiet)?;
+                let path = out.join("eval").join(format!("{}.json", r.name()));
+                crate::io::write_atomic(&path, serde_json::to_string_pretty(&rep)?.as_bytes())?;
+                files.push(path);
+                reports.push(rep);
+            }
+            let episodes = group(l).iter().map(|r| r.log.len() as u64).min().unwrap_or(0);
+            by_label.push((l.clone(), episodes, reports));
+        }
+        if opts.references {
+            let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..runs[0].config.env.clone() };
+            for (name, p) in [("random", LoadedPolicy::Random), ("heuristic", LoadedPolicy::Heuristic)] {
+                let rep = evaluate(&env, &p, ActMode::Greedy, opts.eval_episodes, opts.eval_seed, opts.quiet)?;
+                let path = out.join("eval").join(format!("{name}.json"));
+                crate::io::write_atomic(&path, serde_json::to_string_pretty(&rep)?.as_bytes())?;
+                files.push(path);
+                by_label.push((name.to_string(), 0, vec![rep]));
+            }
+        }
+        for (label, episodes, reports) in &by_label {
+            table.push(row(label, *episodes, &reports.iter().collect::<Vec<_>>()));
+            // Fig. 11 pools a learner's episodes over its seeds.
+            let mut all = reports[0].clone();
+            all.per_episode = reports.iter().flat_map(|r| r.per_episode.iter().cloned()).collect();
+            pooled.push((label.clone(), all));
+        }
+        let md = out.join("table.md");
+        table_markdown = markdown(&table, opts.eval_episodes, opts.eval_steps);
+        crate::io::write_atomic(&md, table_markdown.as_bytes())?;
+        files.push(md);
+        files.extend(plot::box_plots(&out.join("boxplots"), &pooled)?);
+    }
+    let report = CompareReport { curves, table, table_markdown, files };
+    let json = out.join("compare.json");
+    crate::io::write_atomic(&json, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    Ok(CompareReport { files: [report.files, vec![json]].concat(), ..report })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moving_average_is_trailing_and_shorter_at_the_start() {
+        assert_eq!(smooth(&[1.0, 3.0, 5.0, 7.0], 2), vec![1.0, 2.0, 4.0, 6.0]);
+        assert_eq!(smooth(&[2.0, 4.0], 10), vec![2.0, 3.0]);
+    }
+
+    #[test]
+    fn band_is_the_t_interval_of_the_seed_mean() {
+        let log = |v: &[f64]| -> Vec<EpisodeRecord> {
+            v.iter()
+                .enumerate()
+                .map(|(k, &r)| EpisodeRecord {
+                    episode: k as u64 + 1,
+                    env_steps: 0,
+                    mean_episode_reward: r,
+                    small: 0,
+                    big: 0,
+                    score: 0.0,
+                    movement: 0.0,
+                    collisions: 0,
+                    updates: 0,
+                    critic_loss: None,
+                    actor_loss: None,
+                    policy_entropy: None,
+                    attention_entropy: None,
+                    dissimilarity_nonzero: None,
+                    wall_seconds: 0.0,
+                })
+                .collect()
+        };
+        let run = |v: &[f64]| Run { dir: PathBuf::from("x"), config: TrainConfig::paper(Algo::Maac), log: log(v) };
+        let (a, b) = (run(&[0.0, 2.0, 4.0]), run(&[2.0, 4.0]));
+        let band = band("maac", &[&a, &b], 1);
+        // Two seeds, common length 2: means 1 and 3, std sqrt(2), half-width
+        // 12.706 * sqrt(2) / sqrt(2).
+        assert_eq!(band.x, vec![1.0, 2.0]);
+        assert_eq!(band.mean, vec![1.0, 3.0]);
+        assert!((band.hi[0] - (1.0 + 12.706)).abs() < 1e-9 && (band.lo[1] - (3.0 - 12.706)).abs() < 1e-9);
+        assert_eq!(band.label, "maac (2 seeds)");
+    }
+
+    #[test]
+    fn runs_are_grouped_by_learner_and_dissimilarity_variant() {
+        let mut c = TrainConfig::paper(Algo::Fmaac);
+        assert_eq!(run_label(&c), "fmaac");
+        if let Hyper::Maac(h) = &mut c.hyper {
+            h.dissimilarity = Dissimilarity::Paper;
+        }
+        assert_eq!(run_label(&c), "fmaac (DV paper)");
+        assert_eq!(run_label(&TrainConfig::paper(Algo::Maddpg)), "maddpg");
+    }
+
+    #[test]
+    fn a_folder_that_is_not_a_run_is_a_clear_error() {
+        let err = format!(
+            "{:#}",
+            compare(&[PathBuf::from("/no/such/run")], Path::new("/tmp"), &CompareOptions::default()).unwrap_err()
+        );
+        assert!(err.contains("/no/such/run") && err.contains("not a run folder"), "{err}");
+    }
+}
