@@ -88,8 +88,11 @@ fn image_png(pixels: &[u8], (w, h): (u32, u32), out: &mut Vec<u8>) -> Result<()>
     Ok(())
 }
 
+/// Reads one metric of an evaluation episode.
+type Metric = fn(&crate::eval::EpisodeResult) -> f64;
+
 /// The four metrics of the paper's Fig. 11 and Table 7.
-const METRICS: [(&str, fn(&crate::eval::EpisodeResult) -> f64); 4] = [
+const METRICS: [(&str, Metric); 4] = [
     ("Score", |e| e.score),
     ("Movement (m)", |e| e.movement),
     ("Collisions", |e| e.collisions as f64),

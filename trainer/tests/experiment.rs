@@ -2,6 +2,8 @@
 //! seeds, then the comparison's figures, table and evaluations; re-running
 //! with a larger budget continues the same runs.
 
+#![allow(clippy::unwrap_used)]
+
 use burn::tensor::Device;
 use fmaac_core::{EnvConfig, ObsScaling};
 use fmaac_trainer::compare::CompareOptions;

@@ -2,6 +2,8 @@
 //! come back; damaged or foreign checkpoints are errors; a kill at any
 //! moment (checkpoint writes included) leaves a run that resumes.
 
+#![allow(clippy::unwrap_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
