@@ -2,7 +2,8 @@
 //!
 //! - Fig. 9 / Fig. 10: each run's mean episode reward, smoothed by a
 //!   trailing moving average; the runs of one learner (its seeds) averaged,
-//!   with a 95% confidence band of that mean (Student's t over the seeds).
+//!   with a band: the 95% confidence interval of that mean (Student's t
+//!   over the seeds), one standard deviation, or the range of the seeds.
 //! - Table 7: each run's policy evaluated greedily (the paper: 100 episodes
 //!   x 3000 steps), per learner the mean over its seeds of Score, movement,
 //!   collisions and Score per 1000 m, with the spread across seeds; random
@@ -25,11 +26,37 @@ use crate::nets::critic::Dissimilarity;
 use crate::plot::{self, Band};
 use crate::train::{Algo, EpisodeRecord, Hyper, TrainConfig};
 
+/// What the shaded band around a learner's mean curve shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BandKind {
+    /// The 95% confidence interval of the mean over seeds (Student's t;
+    /// wide with few seeds: t = 12.7 for two).
+    Ci95,
+    /// One standard deviation across seeds either side.
+    Std,
+    /// The lowest to the highest seed.
+    Range,
+}
+
+impl BandKind {
+    /// Words for a figure title.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Ci95 => "95% confidence band of the mean over seeds",
+            Self::Std => "band: ±1 std across seeds",
+            Self::Range => "band: lowest to highest seed",
+        }
+    }
+}
+
 /// How `compare` smooths and evaluates.
 #[derive(Clone, Debug)]
 pub struct CompareOptions {
     /// Episodes in the moving average of the curves.
     pub window: usize,
+    /// What the band around each mean curve shows.
+    pub band: BandKind,
     /// Evaluation episodes per run (0: curves only).
     pub eval_episodes: usize,
     /// Steps per evaluation episode.
@@ -44,7 +71,15 @@ pub struct CompareOptions {
 
 impl Default for CompareOptions {
     fn default() -> Self {
-        Self { window: 100, eval_episodes: 100, eval_steps: 3000, eval_seed: 1_000_000, references: true, quiet: false }
+        Self {
+            window: 100,
+            band: BandKind::Ci95,
+            eval_episodes: 100,
+            eval_steps: 3000,
+            eval_seed: 1_000_000,
+            references: true,
+            quiet: false,
+        }
     }
 }
 
@@ -134,9 +169,9 @@ pub fn t975(df: usize) -> f64 {
     }
 }
 
-/// Mean and 95% band of the runs' smoothed curves, over the episodes all of
+/// Mean and band of the runs' smoothed curves, over the episodes all of
 /// them reached. One run gives a band of zero width.
-pub fn band(label: &str, runs: &[&Run], window: usize) -> Band {
+pub fn band(label: &str, runs: &[&Run], window: usize, kind: BandKind) -> Band {
     let curves: Vec<Vec<f64>> =
         runs.iter().map(|r| smooth(&r.log.iter().map(|e| e.mean_episode_reward).collect::<Vec<_>>(), window)).collect();
     let len = curves.iter().map(Vec::len).min().unwrap_or(0);
@@ -145,11 +180,18 @@ pub fn band(label: &str, runs: &[&Run], window: usize) -> Band {
     for k in 0..len {
         let column: Vec<f64> = curves.iter().map(|c| c[k]).collect();
         let s = crate::stats::Summary::of(&column);
-        let half = if n > 1 { t975(n - 1) * s.std / (n as f64).sqrt() } else { 0.0 };
+        let (lo, hi) = match kind {
+            BandKind::Ci95 => {
+                let half = if n > 1 { t975(n - 1) * s.std / (n as f64).sqrt() } else { 0.0 };
+                (s.mean - half, s.mean + half)
+            }
+            BandKind::Std => (s.mean - s.std, s.mean + s.std),
+            BandKind::Range => (s.min, s.max),
+        };
         b.x.push((k + 1) as f64);
         b.mean.push(s.mean);
-        b.lo.push(s.mean - half);
-        b.hi.push(s.mean + half);
+        b.lo.push(lo);
+        b.hi.push(hi);
     }
     b
 }
@@ -248,8 +290,8 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut files = Vec::new();
 
-    let curves: Vec<Band> = labels.iter().map(|l| band(l, &group(l), opts.window)).collect();
-    let title = format!("Mean episode reward (moving average of {} episodes; 95% band over seeds)", opts.window);
+    let curves: Vec<Band> = labels.iter().map(|l| band(l, &group(l), opts.window, opts.band)).collect();
+    let title = format!("Mean episode reward (moving average of {} episodes; {})", opts.window, opts.band.describe());
     files.extend(plot::curves(&out.join("rewards"), &title, "mean episode reward", &curves)?);
 
     let mut table = Vec::new();
@@ -338,13 +380,17 @@ mod tests {
         };
         let run = |v: &[f64]| Run { dir: PathBuf::from("x"), config: TrainConfig::paper(Algo::Maac), log: log(v) };
         let (a, b) = (run(&[0.0, 2.0, 4.0]), run(&[2.0, 4.0]));
-        let band = band("maac", &[&a, &b], 1);
+        let ci = band("maac", &[&a, &b], 1, BandKind::Ci95);
         // Two seeds, common length 2: means 1 and 3, std sqrt(2), half-width
         // 12.706 * sqrt(2) / sqrt(2).
-        assert_eq!(band.x, vec![1.0, 2.0]);
-        assert_eq!(band.mean, vec![1.0, 3.0]);
-        assert!((band.hi[0] - (1.0 + 12.706)).abs() < 1e-9 && (band.lo[1] - (3.0 - 12.706)).abs() < 1e-9);
-        assert_eq!(band.label, "maac (2 seeds)");
+        assert_eq!(ci.x, vec![1.0, 2.0]);
+        assert_eq!(ci.mean, vec![1.0, 3.0]);
+        assert!((ci.hi[0] - (1.0 + 12.706)).abs() < 1e-9 && (ci.lo[1] - (3.0 - 12.706)).abs() < 1e-9);
+        assert_eq!(ci.label, "maac (2 seeds)");
+        let range = band("maac", &[&a, &b], 1, BandKind::Range);
+        assert_eq!((range.lo, range.hi), (vec![0.0, 2.0], vec![2.0, 4.0]));
+        let std = band("maac", &[&a, &b], 1, BandKind::Std);
+        assert!((std.hi[1] - (3.0 + 2f64.sqrt())).abs() < 1e-9);
     }
 
     #[test]

@@ -275,6 +275,11 @@ struct CompareFlags {
     /// Episodes in the moving average of the reward curves.
     #[arg(long, default_value_t = 100)]
     window: usize,
+    /// The band around each learner's mean curve: `ci95` (95% confidence
+    /// interval of the mean over seeds), `std` or `range` (lowest to
+    /// highest seed).
+    #[arg(long, value_enum, default_value_t = fmaac_trainer::compare::BandKind::Ci95)]
+    band: fmaac_trainer::compare::BandKind,
     /// Evaluation episodes per run (the paper: 100; 0: curves only).
     #[arg(long, default_value_t = 100)]
     eval_episodes: usize,
@@ -294,6 +299,7 @@ impl CompareFlags {
     fn options(&self, quiet: bool) -> fmaac_trainer::compare::CompareOptions {
         fmaac_trainer::compare::CompareOptions {
             window: self.window,
+            band: self.band,
             eval_episodes: self.eval_episodes,
             eval_steps: self.eval_steps,
             eval_seed: self.eval_seed,

@@ -258,6 +258,7 @@ fn draw_curves<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("Episode")
         .y_desc(y_label)
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 16))
         .draw()
