@@ -25,8 +25,9 @@ pub enum Experiment {
     Fig9,
     /// Fig. 10: F-MAAC against MAAC over 150 000 episodes.
     Fig10,
-    /// Table 7 and Fig. 11: MAAC and F-MAAC trained 20 000 episodes, then
-    /// evaluated 100 episodes x 3000 steps.
+    /// Table 7 and Fig. 11: the MAAC and F-MAAC models of Fig. 10 (150 000
+    /// episodes) evaluated 100 episodes x 3000 steps. It shares Fig. 10's
+    /// runs folder, so after `fig10` it only evaluates.
     Table7,
 }
 
@@ -42,17 +43,17 @@ impl Experiment {
     /// The paper's training budget in episodes.
     pub fn paper_episodes(self) -> u64 {
         match self {
-            Self::Fig9 | Self::Table7 => 20_000,
-            Self::Fig10 => 150_000,
+            Self::Fig9 => 20_000,
+            Self::Fig10 | Self::Table7 => 150_000,
         }
     }
 
-    /// The name (`fig9`, ...).
-    pub fn name(self) -> &'static str {
+    /// The default folder of its runs and results: Table 7 evaluates the
+    /// runs of Fig. 10.
+    pub fn default_out(self) -> PathBuf {
         match self {
-            Self::Fig9 => "fig9",
-            Self::Fig10 => "fig10",
-            Self::Table7 => "table7",
+            Self::Fig9 => "runs/fig9".into(),
+            Self::Fig10 | Self::Table7 => "runs/fig10".into(),
         }
     }
 }

@@ -330,8 +330,8 @@ struct ExperimentArgs {
     /// Which experiment.
     #[arg(value_enum)]
     experiment: fmaac_trainer::experiment::Experiment,
-    /// Training episodes per run [default: the paper's: 20000 for fig9
-    /// and table7, 150000 for fig10].
+    /// Training episodes per run [default: the paper's: 20000 for fig9,
+    /// 150000 for fig10 and table7].
     #[arg(long)]
     episodes: Option<u64>,
     /// Seeds (comma-separated).
@@ -346,7 +346,8 @@ struct ExperimentArgs {
     /// Runs trained at once.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
-    /// Folder of the runs and results [default: runs/EXPERIMENT].
+    /// Folder of the runs and results [default: runs/fig9; runs/fig10 for
+    /// fig10 and table7, which share their runs].
     #[arg(long)]
     out: Option<std::path::PathBuf>,
     /// `cpu` or `wgpu` (see `train --device`).
@@ -580,7 +581,7 @@ fn main() -> Result<()> {
             let opts = fmaac_trainer::experiment::ExperimentOptions {
                 episodes: a.episodes,
                 seeds: a.seeds.clone(),
-                out: a.out.clone().unwrap_or_else(|| format!("runs/{}", exp.name()).into()),
+                out: a.out.clone().unwrap_or_else(|| exp.default_out()),
                 env,
                 envs: a.envs,
                 parallel: a.jobs,
