@@ -489,7 +489,16 @@ fn main() -> Result<()> {
             for spec in &a.policy {
                 let policy = spec.load()?;
                 let cfg = policy.adapt(base.clone())?;
-                reports.push((spec.label(), eval::evaluate(&cfg, &policy, mode, a.episodes, a.seed, a.json)?));
+                // Labels name the output files: make repeated ones distinct.
+                let mut label = spec.label();
+                let taken = |l: &str| reports.iter().any(|(r, _): &(String, _)| r == l);
+                for k in 2.. {
+                    if !taken(&label) {
+                        break;
+                    }
+                    label = format!("{}-{k}", spec.label());
+                }
+                reports.push((label, eval::evaluate(&cfg, &policy, mode, a.episodes, a.seed, a.json)?));
             }
             if let Some(dir) = &a.out {
                 for (label, r) in &reports {
