@@ -1,7 +1,9 @@
 //! `trainer`: the command line of fmaac.
 //!
-//! Subcommands: `eval` plays a policy and summarises its episodes; `bench`
-//! measures throughput.
+//! Subcommands: `train` runs a learner (one seed or several); `eval` plays
+//! policies and summarises their episodes; `compare` puts runs side by
+//! side; `experiment` runs one of the paper's experiments; `bench`
+//! measures throughput; `inspect` and `policy-init` handle policy files.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
