@@ -23,19 +23,17 @@
 //! networks); that is what makes an update cost one pass instead of N.
 
 use anyhow::{Result, bail};
-use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::nn::{Activation, ActorArch};
 use fmaac_core::{Action, EnvRng, ObsLayout};
 
-use crate::learner::{Learner, LearnerState, UpdateStats};
+use crate::learner::{ActorCritic, Learner, LearnerState, UpdateStats};
 use crate::nets::actor::ActorBank;
 use crate::nets::gumbel::{gumbel_noise, gumbel_softmax_hard, one_hot_argmax};
 use crate::nets::mlp_critic::{MlpCritic, joint_input, joint_input_with_own, own_input};
-use crate::nets::soft_update::soft_update;
-use crate::nets::{agent_major, grads, one_hot, snapshot, to_vec};
+use crate::nets::{agent_major, grads, one_hot, to_vec};
 use crate::replay::Batch;
 
 /// The hyperparameters of MADDPG and DDPG (spec: algorithms.md; paper
@@ -113,12 +111,7 @@ pub struct Ddpg {
     agents: usize,
     obs_dim: usize,
     device: Device,
-    actors: ActorBank,
-    target_actors: ActorBank,
-    critic: MlpCritic,
-    target_critic: MlpCritic,
-    critic_optim: ModuleOptimizer,
-    actor_optim: ModuleOptimizer,
+    nets: ActorCritic<MlpCritic>,
 }
 
 impl Ddpg {
@@ -144,17 +137,17 @@ impl Ddpg {
         let inputs = if centralised { agents * per_agent } else { per_agent };
         let critic = MlpCritic::init(agents, inputs, hyper.hidden, &device);
         Ok(Self {
-            target_actors: actors.valid(),
-            target_critic: critic.valid(),
-            critic_optim: AdamConfig::new().with_epsilon(1e-8).init(),
-            actor_optim: AdamConfig::new().with_epsilon(1e-8).init(),
+            nets: ActorCritic::new(
+                actors,
+                critic,
+                AdamConfig::new().with_epsilon(1e-8).init(),
+                AdamConfig::new().with_epsilon(1e-8).init(),
+            ),
             hyper,
             centralised,
             agents,
             obs_dim,
             device,
-            actors,
-            critic,
         })
     }
 
@@ -173,8 +166,8 @@ impl Learner for Ddpg {
         let taken = one_hot(&batch.actions, n, &plain);
 
         // Targets, off the graph: the target actors' greedy actions.
-        let next_actions = one_hot_argmax(self.target_actors.forward(next_obs.clone()).inner());
-        let next_q = to_vec(self.target_critic.forward(self.critic_input(next_obs, next_actions).inner()));
+        let next_actions = one_hot_argmax(self.nets.target_actors.forward(next_obs.clone()).inner());
+        let next_q = to_vec(self.nets.target_critic.forward(self.critic_input(next_obs, next_actions).inner()));
         let y: Vec<f32> = (0..n * b)
             .map(|k| {
                 let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
@@ -184,17 +177,17 @@ impl Learner for Ddpg {
         let y = Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device);
 
         // Critic step: each agent's MSE, summed, so each critic gets its own.
-        let q = self.critic.forward(self.critic_input(obs.clone(), taken).autodiff());
+        let q = self.nets.critic.forward(self.critic_input(obs.clone(), taken).autodiff());
         let loss = (q - y).square().sum().div_scalar(b as f64);
         let critic_loss = to_vec(loss.clone())[0] as f64;
-        let mut g = GradientsParams::from_grads(loss.backward(), &self.critic);
-        let norms = grads::clip_per_agent(&mut g, &self.critic, n, self.hyper.clip);
+        let mut g = GradientsParams::from_grads(loss.backward(), &self.nets.critic);
+        let norms = grads::clip_per_agent(&mut g, &self.nets.critic, n, self.hyper.clip);
         let critic_grad_norm = norms.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let critic = std::mem::replace(&mut self.critic, self.target_critic.clone());
-        self.critic = self.critic_optim.step(self.hyper.lr_critic, critic, g);
+        let critic = std::mem::replace(&mut self.nets.critic, self.nets.target_critic.clone());
+        self.nets.critic = self.nets.critic_optim.step(self.hyper.lr_critic, critic, g);
 
         // Actor step: own action by Gumbel-softmax, the others greedy.
-        let logits = self.actors.forward(obs.clone().autodiff());
+        let logits = self.nets.actors.forward(obs.clone().autodiff());
         let noise = gumbel_noise([n, b, Action::COUNT], rng, &self.device);
         let own = gumbel_softmax_hard(logits.clone(), noise, self.hyper.temperature);
         let input = if self.centralised {
@@ -203,18 +196,16 @@ impl Learner for Ddpg {
         } else {
             own_input(obs.autodiff(), own)
         };
-        let value = self.critic.forward(input).sum().div_scalar(b as f64);
+        let value = self.nets.critic.forward(input).sum().div_scalar(b as f64);
         let logit_term = logits.clone().square().sum().div_scalar((b * Action::COUNT) as f64);
         let actor_total = logit_term.mul_scalar(self.hyper.logit_reg) - value;
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
-        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.actors);
-        grads::clip_per_agent(&mut g, &self.actors, n, self.hyper.clip);
-        let actors = std::mem::replace(&mut self.actors, self.target_actors.clone());
-        self.actors = self.actor_optim.step(self.hyper.lr_actor, actors, g);
+        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
+        grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.clip);
+        let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
+        self.nets.actors = self.nets.actor_optim.step(self.hyper.lr_actor, actors, g);
 
-        let tau = self.hyper.tau;
-        self.target_critic = soft_update(self.target_critic.clone(), &self.critic, tau);
-        self.target_actors = soft_update(self.target_actors.clone(), &self.actors, tau);
+        self.nets.soft_update_targets(self.hyper.tau);
 
         let log_pi = log_softmax(logits.inner(), 2);
         let entropy = -to_vec((log_pi.clone().exp() * log_pi).sum_dim(2).mean())[0] as f64;
@@ -229,31 +220,15 @@ impl Learner for Ddpg {
     }
 
     fn export_actors(&self) -> Result<Vec<fmaac_core::nn::Actor>> {
-        self.actors.to_core()
+        self.nets.export_actors()
     }
 
     fn state(&self) -> Result<LearnerState> {
-        LearnerState::new(
-            vec![
-                ("actors", snapshot::save(&self.actors)),
-                ("critic", snapshot::save(&self.critic)),
-                ("target_actors", snapshot::save(&self.target_actors)),
-                ("target_critic", snapshot::save(&self.target_critic)),
-            ],
-            &[("actors", &self.actor_optim), ("critic", &self.critic_optim)],
-        )
+        self.nets.state()
     }
 
     fn restore(&mut self, state: &LearnerState) -> Result<()> {
-        let critic = snapshot::load(self.critic.clone(), state.module("critic")?)?;
-        let target_critic = snapshot::load(self.target_critic.clone(), state.module("target_critic")?)?;
-        let critic_optim = state.optimizer(&self.critic_optim, "critic")?;
-        let actors = snapshot::load(self.actors.clone(), state.module("actors")?)?;
-        let target_actors = snapshot::load(self.target_actors.clone(), state.module("target_actors")?)?;
-        let actor_optim = state.optimizer(&self.actor_optim, "actors")?;
-        (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
-        (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
-        Ok(())
+        self.nets.restore(state)
     }
 }
 

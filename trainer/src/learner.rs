@@ -3,12 +3,15 @@
 //! checkpoint and restore.
 
 use anyhow::{Result, anyhow};
+use burn::module::Module;
 use burn::optim::ModuleOptimizer;
 use burn::tensor::Bytes;
 use fmaac_core::EnvRng;
 use fmaac_core::nn::Actor;
 
-use crate::nets::snapshot::SavedParam;
+use crate::nets::actor::ActorBank;
+use crate::nets::snapshot::{self, SavedParam};
+use crate::nets::soft_update::soft_update;
 use crate::replay::Batch;
 
 /// A learner of decentralised actors (MAAC, F-MAAC, MADDPG, DDPG).
@@ -86,5 +89,69 @@ impl LearnerState {
             .map(|(_, b)| Bytes::from_bytes_vec(b.clone()))
             .ok_or_else(|| anyhow!("the checkpoint has no optimiser state {name}"))?;
         like.clone().from_bytes(bytes).map_err(|e| anyhow!("optimiser state {name}: {e:?}"))
+    }
+}
+
+/// What every learner here holds: the actors, a critic of type `C`, their
+/// target copies and one optimiser each. It saves, restores and
+/// soft-updates them in one place; the learners add their update.
+pub struct ActorCritic<C: Module> {
+    /// The current actors (autodiff).
+    pub actors: ActorBank,
+    /// Their targets (no autodiff).
+    pub target_actors: ActorBank,
+    /// The current critic (autodiff).
+    pub critic: C,
+    /// Its target.
+    pub target_critic: C,
+    /// One Adam over every actor: Adam works per element, so this is N
+    /// separate optimisers with the same settings.
+    pub actor_optim: ModuleOptimizer,
+    /// The critic's Adam.
+    pub critic_optim: ModuleOptimizer,
+}
+
+impl<C: Module> ActorCritic<C> {
+    /// Fresh networks; the targets start as copies.
+    pub fn new(actors: ActorBank, critic: C, actor_optim: ModuleOptimizer, critic_optim: ModuleOptimizer) -> Self {
+        Self { target_actors: actors.valid(), target_critic: critic.valid(), actors, critic, actor_optim, critic_optim }
+    }
+
+    /// The actors in plain Rust.
+    pub fn export_actors(&self) -> Result<Vec<Actor>> {
+        self.actors.to_core()
+    }
+
+    /// A snapshot of every network and optimiser.
+    pub fn state(&self) -> Result<LearnerState> {
+        LearnerState::new(
+            vec![
+                ("actors", snapshot::save(&self.actors)),
+                ("critic", snapshot::save(&self.critic)),
+                ("target_actors", snapshot::save(&self.target_actors)),
+                ("target_critic", snapshot::save(&self.target_critic)),
+            ],
+            &[("actors", &self.actor_optim), ("critic", &self.critic_optim)],
+        )
+    }
+
+    /// Puts a snapshot back; on error nothing changes.
+    pub fn restore(&mut self, state: &LearnerState) -> Result<()> {
+        let critic = snapshot::load(self.critic.clone(), state.module("critic")?)?;
+        let target_critic = snapshot::load(self.target_critic.clone(), state.module("target_critic")?)?;
+        let critic_optim = state.optimizer(&self.critic_optim, "critic")?;
+        let actors = snapshot::load(self.actors.clone(), state.module("actors")?)?;
+        let target_actors = snapshot::load(self.target_actors.clone(), state.module("target_actors")?)?;
+        let actor_optim = state.optimizer(&self.actor_optim, "actors")?;
+        (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
+        (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
+        Ok(())
+    }
+
+    /// `theta' <- (1 - tau) theta' + tau theta` for the critic and every
+    /// actor.
+    pub fn soft_update_targets(&mut self, tau: f64) {
+        self.target_critic = soft_update(self.target_critic.clone(), &self.critic, tau);
+        self.target_actors = soft_update(self.target_actors.clone(), &self.actors, tau);
     }
 }

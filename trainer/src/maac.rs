@@ -22,19 +22,17 @@
 
 use anyhow::{Result, bail};
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, decay::WeightDecayConfig};
+use burn::optim::{AdamConfig, GradientsParams, decay::WeightDecayConfig};
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::nn::ActorArch;
 use fmaac_core::{Action, EnvRng, ObsLayout};
 
-use crate::learner::{Learner, LearnerState, UpdateStats};
+use crate::learner::{ActorCritic, Learner, LearnerState, UpdateStats};
 use crate::nets::actor::ActorBank;
 use crate::nets::advantage::advantage;
 use crate::nets::critic::{AttentionCritic, CriticShape, Dissimilarity, attention_regulariser};
 use crate::nets::dissimilarity::nonzero_fraction;
-use crate::nets::snapshot;
-use crate::nets::soft_update::soft_update;
 use crate::nets::{agent_major, grads, one_hot, to_vec};
 use crate::replay::Batch;
 
@@ -139,14 +137,7 @@ pub struct Maac {
     agents: usize,
     obs_dim: usize,
     device: Device,
-    actors: ActorBank,
-    target_actors: ActorBank,
-    critic: AttentionCritic,
-    target_critic: AttentionCritic,
-    critic_optim: ModuleOptimizer,
-    /// One Adam over every actor: Adam works per element, so this is N
-    /// separate optimisers with the same settings.
-    actor_optim: ModuleOptimizer,
+    nets: ActorCritic<AttentionCritic>,
 }
 
 /// Samples one action per row of log-probabilities (with core's
@@ -193,16 +184,11 @@ impl Maac {
             .init();
         let actor_optim = AdamConfig::new().with_epsilon(1e-8).init();
         Ok(Self {
-            target_actors: actors.valid(),
-            target_critic: critic.valid(),
             obs_dim: layout.len(),
             hyper,
             agents,
             device,
-            actors,
-            critic,
-            critic_optim,
-            actor_optim,
+            nets: ActorCritic::new(actors, critic, actor_optim, critic_optim),
         })
     }
 
@@ -213,37 +199,21 @@ impl Maac {
 
     /// The current actors (an autodiff module).
     pub fn actors(&self) -> &ActorBank {
-        &self.actors
+        &self.nets.actors
     }
 }
 
 impl Learner for Maac {
     fn export_actors(&self) -> Result<Vec<fmaac_core::nn::Actor>> {
-        self.actors.to_core()
+        self.nets.export_actors()
     }
 
     fn state(&self) -> Result<LearnerState> {
-        LearnerState::new(
-            vec![
-                ("actors", snapshot::save(&self.actors)),
-                ("critic", snapshot::save(&self.critic)),
-                ("target_actors", snapshot::save(&self.target_actors)),
-                ("target_critic", snapshot::save(&self.target_critic)),
-            ],
-            &[("actors", &self.actor_optim), ("critic", &self.critic_optim)],
-        )
+        self.nets.state()
     }
 
     fn restore(&mut self, state: &LearnerState) -> Result<()> {
-        let critic = snapshot::load(self.critic.clone(), state.module("critic")?)?;
-        let target_critic = snapshot::load(self.target_critic.clone(), state.module("target_critic")?)?;
-        let critic_optim = state.optimizer(&self.critic_optim, "critic")?;
-        let actors = snapshot::load(self.actors.clone(), state.module("actors")?)?;
-        let target_actors = snapshot::load(self.target_actors.clone(), state.module("target_actors")?)?;
-        let actor_optim = state.optimizer(&self.actor_optim, "actors")?;
-        (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
-        (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
-        Ok(())
+        self.nets.restore(state)
     }
 
     /// One update on `batch` (see the module docs).
@@ -257,9 +227,10 @@ impl Learner for Maac {
 
         // Targets y_i, computed off the graph.
         let (next_actions, next_log_pi) =
-            sample_rows(&to_vec(log_softmax(self.target_actors.forward(next_obs.clone()), 2)), rng);
+            sample_rows(&to_vec(log_softmax(self.nets.target_actors.forward(next_obs.clone()), 2)), rng);
         let next_actions = one_hot(&next_actions, n, &plain);
-        let next_q = to_vec((self.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
+        let next_q =
+            to_vec((self.nets.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
         let y: Vec<f32> = (0..n * b)
             .map(|k| {
                 let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
@@ -269,12 +240,12 @@ impl Learner for Maac {
         let y = Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device);
 
         // Critic step: sum over agents of each agent's MSE.
-        let out = self.critic.forward(obs.clone().autodiff(), taken.clone());
+        let out = self.nets.critic.forward(obs.clone().autodiff(), taken.clone());
         let mse = ((out.q * taken).sum_dim(2) - y).square().sum().div_scalar(b as f64);
         let loss = mse + attention_regulariser(out.logits, b).mul_scalar(self.hyper.attention_reg);
         let critic_loss = to_vec(loss.clone())[0] as f64;
-        let mut g = GradientsParams::from_grads(loss.backward(), &self.critic);
-        let (k, q, v, sae_obs, sae_action) = self.critic.shared_parts();
+        let mut g = GradientsParams::from_grads(loss.backward(), &self.nets.critic);
+        let (k, q, v, sae_obs, sae_action) = self.nets.critic.shared_parts();
         let share = 1.0 / n as f64;
         grads::scale(&mut g, k, share);
         grads::scale(&mut g, q, share);
@@ -282,16 +253,16 @@ impl Learner for Maac {
         grads::scale(&mut g, sae_obs, share);
         grads::scale(&mut g, sae_action, share);
         let critic_grad_norm =
-            grads::clip_total_norm(&mut g, &self.critic, self.hyper.critic_clip_per_agent * n as f64);
-        let critic = std::mem::replace(&mut self.critic, self.target_critic.clone());
-        self.critic = self.critic_optim.step(self.hyper.lr_critic, critic, g);
+            grads::clip_total_norm(&mut g, &self.nets.critic, self.hyper.critic_clip_per_agent * n as f64);
+        let critic = std::mem::replace(&mut self.nets.critic, self.nets.target_critic.clone());
+        self.nets.critic = self.nets.critic_optim.step(self.hyper.lr_critic, critic, g);
 
         // Actor steps against the updated critic, all agents at once: the
         // loss is a sum of per-agent terms, each reaching only its actor.
-        let logits = self.actors.forward(obs.clone().autodiff());
+        let logits = self.nets.actors.forward(obs.clone().autodiff());
         let log_pi = log_softmax(logits.clone(), 2);
         let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
-        let judged = self.critic.valid().forward(obs, sampled.clone());
+        let judged = self.nets.critic.valid().forward(obs, sampled.clone());
         let lp_plain = log_pi.clone().inner();
         let probs = lp_plain.clone().exp();
         let entropy = -to_vec((probs.clone() * lp_plain.clone()).sum_dim(2).mean())[0] as f64;
@@ -303,15 +274,13 @@ impl Learner for Maac {
         let logit_term = logits.square().sum().div_scalar((b * Action::COUNT) as f64).mul_scalar(self.hyper.logit_reg);
         let actor_total = policy_term + logit_term;
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
-        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.actors);
-        grads::clip_per_agent(&mut g, &self.actors, n, self.hyper.actor_clip);
-        let actors = std::mem::replace(&mut self.actors, self.target_actors.clone());
-        self.actors = self.actor_optim.step(self.hyper.lr_actor, actors, g);
+        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
+        grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.actor_clip);
+        let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
+        self.nets.actors = self.nets.actor_optim.step(self.hyper.lr_actor, actors, g);
 
         // Targets follow.
-        let tau = self.hyper.tau;
-        self.target_critic = soft_update(self.target_critic.clone(), &self.critic, tau);
-        self.target_actors = soft_update(self.target_actors.clone(), &self.actors, tau);
+        self.nets.soft_update_targets(self.hyper.tau);
 
         UpdateStats {
             critic_loss,
