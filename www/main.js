@@ -331,16 +331,25 @@ async function main() {
     const file = $('policy-file').files[0];
     if (file) loadBytes(new Uint8Array(await file.arrayBuffer()), file.name);
   });
-  fetch('policies/index.json').then((r) => (r.ok ? r.json() : [])).then((list) => {
-    if (!Array.isArray(list) || list.length === 0) return;
-    $('bundled').replaceChildren(new Option('(choose)', ''), ...list.map((p) => new Option(p.label, p.file)));
-  }).catch(() => {});
-  $('bundled').addEventListener('change', async () => {
-    const file = $('bundled').value;
-    if (!file) return;
+  const loadBundled = async (file) => {
     const r = await fetch(`policies/${file}`);
     if (r.ok) loadBytes(new Uint8Array(await r.arrayBuffer()), file);
     else showError(`Could not fetch ${file}: HTTP ${r.status}`);
+  };
+  // policies/index.json lists the bundled policy files; the one marked
+  // `default` (the trained F-MAAC policy) drives the UAVs from the start.
+  fetch('policies/index.json').then((r) => (r.ok ? r.json() : [])).then(async (list) => {
+    if (!Array.isArray(list) || list.length === 0) return;
+    $('bundled').replaceChildren(new Option('(choose)', ''), ...list.map((p) => new Option(p.label, p.file)));
+    const first = list.find((p) => p.default);
+    if (first) {
+      $('bundled').value = first.file;
+      await loadBundled(first.file);
+    }
+  }).catch(() => {});
+  $('bundled').addEventListener('change', async () => {
+    const file = $('bundled').value;
+    if (file) await loadBundled(file);
   });
   $('sample').addEventListener('change', () => pg.set_sampling($('sample').checked));
   $('pause').addEventListener('click', () => {

@@ -1,8 +1,9 @@
 // End-to-end test of the playground page in Debian's Chromium, driven by
 // playwright-core: it loads without console errors, draws a non-blank
-// canvas, reacts to the UAV knob, survives a corrupt policy file, and meets
-// its frame budget. Needs `scripts/build-web` first. Writes a screenshot and
-// the measured figures to target-e2e/.
+// canvas, starts on the policy its index marks as default, reacts to the
+// UAV knob, survives a corrupt policy file, and meets its frame budget.
+// Needs `scripts/build-web` first. Writes a screenshot and the measured figures
+// to target-e2e/.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -105,14 +106,41 @@ test('the UAV knob changes the UAV count', async () => {
   assert.equal(await page.textContent('#stat-uavs'), '12', 'an invalid knob keeps the running world');
 });
 
+test('the policy index.json marks as default drives the UAVs from the start', async () => {
+  // A page of its own, served an index whose default entry is the golden
+  // F-MAAC file of core's tests: the mechanism, whatever www/policies holds.
+  const golden = await readFile(join(ROOT, 'core/tests/data/golden-fusion-v1.safetensors'));
+  const other = await browser.newPage({ viewport: { width: 640, height: 360 } });
+  const errors = [];
+  other.on('pageerror', (e) => errors.push(String(e)));
+  await other.route('**/policies/index.json', (r) => r.fulfill({ json: [
+    { label: 'MLP', file: 'none.safetensors' },
+    { label: 'golden F-MAAC', file: 'golden.safetensors', default: true },
+  ] }));
+  await other.route('**/policies/golden.safetensors', (r) => r.fulfill({ body: golden,
+    contentType: 'application/octet-stream' }));
+  try {
+    await other.goto(url);
+    await other.waitForFunction(() => document.querySelector('#policy-info').textContent.includes('training episodes'),
+      null, { timeout: 30_000 });
+    assert.equal(await other.inputValue('#policy'), 'file');
+    assert.equal(await other.inputValue('#bundled'), 'golden.safetensors');
+    assert.match(await other.textContent('#policy-info'), /^[^:]+: fmaac, \d+ actors/);
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
 test('a corrupt policy file shows an error and the simulation keeps running', async () => {
+  const running = await page.inputValue('#policy');
   await page.setInputFiles('#policy-file', { name: 'broken.safetensors', mimeType: 'application/octet-stream',
     buffer: Buffer.from('this is not a policy file at all') });
   await page.waitForFunction(() => document.querySelector('#error').textContent.includes('Could not load broken'));
   const before = await stepCount();
   await page.waitForTimeout(500);
   assert.ok((await stepCount()) > before, 'still stepping');
-  assert.equal(await page.inputValue('#policy'), 'heuristic');
+  assert.equal(await page.inputValue('#policy'), running, 'the running policy stays');
 });
 
 test('frame budget: 5 UAVs at 1 step per frame, and 32 UAVs in real time', async () => {

@@ -230,6 +230,10 @@ impl Learner for Ddpg {
     fn restore(&mut self, state: &LearnerState) -> Result<()> {
         self.nets.restore(state)
     }
+
+    fn load_actors(&mut self, actors: &[fmaac_core::nn::Actor]) -> Result<()> {
+        self.nets.load_actors(actors, &self.device)
+    }
 }
 
 #[cfg(test)]

@@ -24,6 +24,9 @@ pub trait Learner {
     fn state(&self) -> Result<LearnerState>;
     /// Puts a snapshot back; on error the learner is left as it was.
     fn restore(&mut self, state: &LearnerState) -> Result<()>;
+    /// Replaces the actors (and their targets) by `actors`, e.g. a policy
+    /// file's, keeping the critic; on error nothing changes.
+    fn load_actors(&mut self, actors: &[Actor]) -> Result<()>;
 }
 
 /// What one update measured, for the training log.
@@ -145,6 +148,30 @@ impl<C: Module> ActorCritic<C> {
         let actor_optim = state.optimizer(&self.actor_optim, "actors")?;
         (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
         (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
+        Ok(())
+    }
+
+    /// Starts the actors and their targets from `actors`, which must have
+    /// the architecture, layout and count of the current ones. They are new
+    /// parameters, so Adam's moments for them start at zero. On error
+    /// nothing changes.
+    pub fn load_actors(&mut self, actors: &[Actor], device: &burn::tensor::Device) -> Result<()> {
+        let current = self.actors.to_core()?;
+        if actors.len() != current.len() {
+            return Err(anyhow!("{} actors given, the run has {} agents", actors.len(), current.len()));
+        }
+        if actors[0].arch() != current[0].arch() || actors[0].layout() != current[0].layout() {
+            return Err(anyhow!(
+                "the given actors are {:?} over {} inputs; the run's are {:?} over {}",
+                actors[0].arch(),
+                actors[0].layout().len(),
+                current[0].arch(),
+                current[0].layout().len()
+            ));
+        }
+        let bank = ActorBank::from_core(actors, device)?;
+        self.target_actors = bank.valid();
+        self.actors = bank;
         Ok(())
     }
 

@@ -216,6 +216,10 @@ impl Learner for Maac {
         self.nets.restore(state)
     }
 
+    fn load_actors(&mut self, actors: &[fmaac_core::nn::Actor]) -> Result<()> {
+        self.nets.load_actors(actors, &self.device)
+    }
+
     /// One update on `batch` (see the module docs).
     fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
         let (n, b, d) = (self.agents, batch.size, self.obs_dim);
@@ -225,43 +229,56 @@ impl Learner for Maac {
         let next_obs = agent_major(&batch.next_obs, n, b, d, &plain);
         let taken = one_hot(&batch.actions, n, &self.device);
 
-        // Targets y_i, computed off the graph.
-        let (next_actions, next_log_pi) =
-            sample_rows(&to_vec(log_softmax(self.nets.target_actors.forward(next_obs.clone()), 2)), rng);
-        let next_actions = one_hot(&next_actions, n, &plain);
-        let next_q =
-            to_vec((self.nets.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
-        let y: Vec<f32> = (0..n * b)
-            .map(|k| {
-                let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
-                (r + self.hyper.gamma * next_q[k] as f64 * (1.0 - done) - alpha * next_log_pi[k] as f64) as f32
-            })
-            .collect();
-        let y = Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device);
+        // Targets y_i, computed off the graph, while the critic's forward
+        // pass builds its graph on the other core (the two are
+        // independent until the loss; each alone keeps about 1.3 of 2
+        // cores busy).
+        let targets = || {
+            let (next_actions, next_log_pi) =
+                sample_rows(&to_vec(log_softmax(self.nets.target_actors.forward(next_obs.clone()), 2)), rng);
+            let next_actions = one_hot(&next_actions, n, &plain);
+            let next_q =
+                to_vec((self.nets.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
+            let y: Vec<f32> = (0..n * b)
+                .map(|k| {
+                    let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
+                    (r + self.hyper.gamma * next_q[k] as f64 * (1.0 - done) - alpha * next_log_pi[k] as f64) as f32
+                })
+                .collect();
+            Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device)
+        };
+        let (y, out) = rayon::join(targets, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone()));
 
         // Critic step: sum over agents of each agent's MSE.
-        let out = self.nets.critic.forward(obs.clone().autodiff(), taken.clone());
         let mse = ((out.q * taken).sum_dim(2) - y).square().sum().div_scalar(b as f64);
         let loss = mse + attention_regulariser(out.logits, b).mul_scalar(self.hyper.attention_reg);
         let critic_loss = to_vec(loss.clone())[0] as f64;
-        let mut g = GradientsParams::from_grads(loss.backward(), &self.nets.critic);
-        let (k, q, v, sae_obs, sae_action) = self.nets.critic.shared_parts();
-        let share = 1.0 / n as f64;
-        grads::scale(&mut g, k, share);
-        grads::scale(&mut g, q, share);
-        grads::scale(&mut g, v, share);
-        grads::scale(&mut g, sae_obs, share);
-        grads::scale(&mut g, sae_action, share);
-        let critic_grad_norm =
-            grads::clip_total_norm(&mut g, &self.nets.critic, self.hyper.critic_clip_per_agent * n as f64);
-        let critic = std::mem::replace(&mut self.nets.critic, self.nets.target_critic.clone());
-        self.nets.critic = self.nets.critic_optim.step(self.hyper.lr_critic, critic, g);
+        let critic_step = || {
+            let mut g = GradientsParams::from_grads(loss.backward(), &self.nets.critic);
+            let (k, q, v, sae_obs, sae_action) = self.nets.critic.shared_parts();
+            let share = 1.0 / n as f64;
+            grads::scale(&mut g, k, share);
+            grads::scale(&mut g, q, share);
+            grads::scale(&mut g, v, share);
+            grads::scale(&mut g, sae_obs, share);
+            grads::scale(&mut g, sae_action, share);
+            let norm = grads::clip_total_norm(&mut g, &self.nets.critic, self.hyper.critic_clip_per_agent * n as f64);
+            let critic = std::mem::replace(&mut self.nets.critic, self.nets.target_critic.clone());
+            self.nets.critic = self.nets.critic_optim.step(self.hyper.lr_critic, critic, g);
+            norm
+        };
 
         // Actor steps against the updated critic, all agents at once: the
         // loss is a sum of per-agent terms, each reaching only its actor.
-        let logits = self.nets.actors.forward(obs.clone().autodiff());
-        let log_pi = log_softmax(logits.clone(), 2);
-        let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
+        // The actors' forward pass and the re-sampled actions do not need
+        // the critic, so they run beside its backward pass and step.
+        let actor_forward = || {
+            let logits = self.nets.actors.forward(obs.clone().autodiff());
+            let log_pi = log_softmax(logits.clone(), 2);
+            let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
+            (logits, log_pi, sampled)
+        };
+        let (critic_grad_norm, (logits, log_pi, sampled)) = rayon::join(critic_step, actor_forward);
         let judged = self.nets.critic.valid().forward(obs, sampled.clone());
         let lp_plain = log_pi.clone().inner();
         let probs = lp_plain.clone().exp();

@@ -3,7 +3,8 @@
 //! Subcommands: `train` runs a learner (one seed or several); `eval` plays
 //! policies and summarises their episodes; `compare` puts runs side by
 //! side; `experiment` runs one of the paper's experiments; `bench`
-//! measures throughput; `inspect` and `policy-init` handle policy files.
+//! measures throughput; `imitate` distils the scripted planner into actors;
+//! `inspect` and `policy-init` handle policy files.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -63,6 +64,9 @@ enum Command {
     /// Run one of the paper's experiments: train every learner on every
     /// seed (resuming what is there), then compare. Re-run to continue.
     Experiment(ExperimentArgs),
+    /// Distil the scripted planner into actors (behaviour cloning, DAgger
+    /// rounds): a policy file to start `train --init-actors` from.
+    Imitate(ImitateArgs),
     /// Validate a policy file and print its metadata as JSON.
     Inspect {
         /// The policy file.
@@ -153,6 +157,11 @@ struct TrainArgs {
     /// reference's input batch norm).
     #[arg(long)]
     raw_obs: bool,
+    /// Start the actors from this policy file's (e.g. what `trainer
+    /// imitate` wrote) instead of a fresh initialisation; the critic starts
+    /// fresh.
+    #[arg(long)]
+    init_actors: Option<std::path::PathBuf>,
     /// Where the networks train: `cpu` (burn's flex backend) or `wgpu`
     /// (a GPU, in a build with `--features wgpu`).
     #[arg(long, default_value = "cpu")]
@@ -221,9 +230,50 @@ impl TrainArgs {
             }
         }
         c.normalise_rewards = !self.raw_rewards;
+        c.init_actors = self.init_actors.clone();
         c.validate()?;
         Ok(c)
     }
+}
+
+#[derive(clap::Args, Debug)]
+struct ImitateArgs {
+    /// Actor architecture (fusion: F-MAAC's; maac: MAAC's MLP).
+    #[arg(long, value_enum, default_value_t = ArchName::Fusion)]
+    arch: ArchName,
+    /// Where to write the policy file.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Gathering rounds; the first flies the planner alone, later ones
+    /// mix in the actors (DAgger).
+    #[arg(long, default_value_t = 4)]
+    rounds: usize,
+    /// Episodes gathered per round.
+    #[arg(long, default_value_t = 8)]
+    episodes: usize,
+    /// Steps per episode.
+    #[arg(long, default_value_t = 1000)]
+    episode_len: u32,
+    /// Adam steps per round.
+    #[arg(long, default_value_t = 1500)]
+    updates: usize,
+    /// Observations per agent in a minibatch.
+    #[arg(long, default_value_t = 512)]
+    batch: usize,
+    /// Learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    lr: f64,
+    /// Seed of the initialisation, layouts and sampling.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Observations in world units instead of scaled (as `train --raw-obs`).
+    #[arg(long)]
+    raw_obs: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    env: EnvArgs,
 }
 
 /// The burn device of a `--device` name.
@@ -531,6 +581,29 @@ fn main() -> Result<()> {
                     print!("{}", r.to_table());
                 }
             }
+        }
+        Command::Imitate(a) => {
+            let mut env = a.env.resolve(Some(a.episode_len))?;
+            env.obs_scaling = if a.raw_obs { ObsScaling::Raw } else { ObsScaling::Scaled };
+            let cfg = fmaac_trainer::imitate::ImitateConfig {
+                arch: arch_of(a.arch).0,
+                env,
+                rounds: a.rounds,
+                episodes: a.episodes,
+                updates: a.updates,
+                batch: a.batch,
+                lr: a.lr,
+                seed: a.seed,
+            };
+            let (file, reports) = fmaac_trainer::imitate::imitate(&cfg, &burn::tensor::Device::flex(), !a.quiet)?;
+            for r in &reports {
+                eprintln!(
+                    "round {}: {} samples per UAV, agreement before training {:.3}, after {:.3}, loss {:.4} (planner entropy {:.4}), Score per gathered episode {:.2}",
+                    r.round, r.samples, r.agreement_before, r.agreement_after, r.loss, r.planner_entropy, r.score
+                );
+            }
+            io::write_policy(&a.out, &file)?;
+            eprintln!("wrote {}", a.out.display());
         }
         Command::Bench(BenchCommand::Env { steps, json, env }) => {
             let cfg = env.resolve(None)?;

@@ -8,10 +8,10 @@
 //! shared and each agent's loss reaches only its own slice. Weights keep
 //! the `[inputs, outputs]` layout of the policy file, so export is a copy.
 
-use anyhow::{Context, Result, anyhow};
-use burn::module::Module;
+use anyhow::{Context, Result, anyhow, bail};
+use burn::module::{Module, Param};
 use burn::tensor::activation::{leaky_relu, relu};
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::ObsLayout;
 use fmaac_core::nn::{self as core_nn, Activation, ActorArch};
 
@@ -50,6 +50,33 @@ impl ActorBank {
             .map(|s| AgentLinear::init(agents, s.in_dim, s.out_dim, s.in_dim, true, device))
             .collect();
         Self { layers, arch, layout, agents }
+    }
+
+    /// Burn actors holding the weights of plain-Rust ones (a policy file's),
+    /// on `device`: the inverse of [`ActorBank::to_core`], for runs that
+    /// start from trained actors instead of a fresh initialisation.
+    pub fn from_core(actors: &[core_nn::Actor], device: &Device) -> Result<Self> {
+        let first = actors.first().ok_or_else(|| anyhow!("no actors to load"))?;
+        let (arch, layout) = (first.arch().clone(), *first.layout());
+        if let Some(i) = actors.iter().position(|a| a.arch() != &arch || a.layout() != &layout) {
+            bail!("actor {i} has another architecture or observation layout than actor 0");
+        }
+        let n = actors.len();
+        let layers = (0..first.layers().len())
+            .map(|k| {
+                let (in_dim, out_dim) = (first.layers()[k].in_dim, first.layers()[k].out_dim);
+                let (mut w, mut b) = (Vec::with_capacity(n * in_dim * out_dim), Vec::with_capacity(n * out_dim));
+                for a in actors {
+                    w.extend_from_slice(&a.layers()[k].weight);
+                    b.extend_from_slice(&a.layers()[k].bias);
+                }
+                let param = |v: Vec<f32>, shape: [usize; 3]| {
+                    Param::from_tensor(Tensor::<3>::from_data(TensorData::new(v, shape), device))
+                };
+                AgentLinear { weight: param(w, [n, in_dim, out_dim]), bias: Some(param(b, [n, 1, out_dim])) }
+            })
+            .collect();
+        Ok(Self { layers, arch, layout, agents: n })
     }
 
     /// How many actors.
@@ -126,7 +153,6 @@ impl ActorBank {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use burn::tensor::TensorData;
     use fmaac_core::{Action, Env, EnvConfig, EnvRng};
 
     /// Observations from a real episode, agent-major: `[agents, steps, len]`.
@@ -170,6 +196,8 @@ mod tests {
             assert!(worst <= 1e-5, "{arch:?}: largest logit difference {worst}");
             // Each agent has its own weights.
             assert_ne!(core[0], core[1]);
+            // Loading the exported actors back gives the same networks.
+            assert_eq!(ActorBank::from_core(&core, &device).unwrap().to_core().unwrap(), core);
         }
     }
 }

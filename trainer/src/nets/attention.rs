@@ -1,6 +1,7 @@
 //! The attention of MAAC's critic: each agent i attends over the other
 //! agents j != i, `w_ij = softmax_j(q_i . k_j / sqrt(d))`, `x_i = sum_j
-//! w_ij v_j`. One head; the critic runs several and concatenates them.
+//! w_ij v_j`. The critic runs all its heads in one call and concatenates
+//! their outputs.
 
 use burn::tensor::Tensor;
 use burn::tensor::activation::softmax;
@@ -8,31 +9,38 @@ use burn::tensor::activation::softmax;
 /// Added to an agent's score for itself, so its weight is zero.
 const MASKED: f32 = -1e9;
 
-/// What one attention head produced.
+/// What the attention produced.
 #[derive(Clone, Debug)]
-pub struct Attended {
-    /// The attended values x_i, `[batch, agents, value_dim]`.
-    pub values: Tensor<3>,
-    /// The weights w_ij, zero on the diagonal, `[batch, agents, agents]`.
-    pub weights: Tensor<3>,
+pub struct Attended<const D: usize> {
+    /// The attended values x_i, `[.., agents, value_dim]`.
+    pub values: Tensor<D>,
+    /// The weights w_ij, zero on the diagonal, `[.., agents, agents]`.
+    pub weights: Tensor<D>,
     /// The scaled scores q_i . k_j / sqrt(d) before masking, for the
-    /// attention regulariser, `[batch, agents, agents]`.
-    pub logits: Tensor<3>,
+    /// attention regulariser, `[.., agents, agents]`.
+    pub logits: Tensor<D>,
 }
 
-/// One head of attention over the other agents.
+/// Attention over the other agents, for every leading index at once (the
+/// critic passes `[batch, heads, agents, d]`: all heads in one call).
 ///
 /// # Shapes
-/// - `queries`, `keys`: `[batch, agents, d]`
-/// - `values`: `[batch, agents, value_dim]`
+/// - `queries`, `keys`: `[.., agents, d]`
+/// - `values`: `[.., agents, value_dim]`
+///
+/// The inputs may be strided views (the critic's heads are a permuted
+/// view of its `[agents, batch, heads x d]` activations): burn's flex
+/// matmul reads them in place, where a reshape would copy them first.
 ///
 /// With a single agent there is no one to attend to: `values` comes back
 /// as zeros.
-pub fn attend_to_others(queries: Tensor<3>, keys: Tensor<3>, values: Tensor<3>) -> Attended {
-    let [_, n, d] = queries.dims();
+pub fn attend_to_others<const D: usize>(queries: Tensor<D>, keys: Tensor<D>, values: Tensor<D>) -> Attended<D> {
+    let dims = queries.dims();
+    let (n, d) = (dims[D - 2], dims[D - 1]);
     let device = queries.device();
-    let logits = queries.matmul(keys.swap_dims(1, 2)).div_scalar((d as f64).sqrt());
-    let mut weights = softmax(logits.clone() + super::pair_matrix(n, MASKED, 0.0, &device), 2);
+    let logits = queries.matmul(keys.swap_dims(D - 2, D - 1)).div_scalar((d as f64).sqrt());
+    let mask = super::pair_matrix(n, MASKED, 0.0, &device).unsqueeze::<D>();
+    let mut weights = softmax(logits.clone() + mask, D - 1);
     if n < 2 {
         weights = weights.zeros_like();
     }

@@ -142,14 +142,15 @@ impl AttentionCritic {
         let pre = self.state_encoder.forward(obs.clone());
         let se = leaky_relu(pre.clone(), SLOPE);
         let sae = leaky_relu(self.sae_obs.forward(obs) + self.sae_action.forward(actions), SLOPE);
-        // [agents, batch, heads x d] -> [batch x heads, agents, d].
-        let split = |t: Tensor<3>| t.reshape([n, b, heads, d]).permute([1, 2, 0, 3]).reshape([b * heads, n, d]);
+        // [agents, batch, heads x d] -> [batch, heads, agents, d], as a
+        // strided view: the attention's matmuls read it without a copy.
+        let split = |t: Tensor<3>| t.reshape([n, b, heads, d]).permute([1, 2, 0, 3]);
         let att = attend_to_others(
             split(self.queries.forward(se.clone())),
             split(self.keys.forward(sae.clone())),
             split(leaky_relu(self.values.forward(sae), SLOPE)),
         );
-        let x = att.values.reshape([b, heads, n, d]).permute([2, 0, 1, 3]).reshape([n, b, h]);
+        let x = att.values.permute([2, 0, 1, 3]).reshape([n, b, h]);
         let mut hidden = self.hidden_se.forward(se.clone()) + self.hidden_x.forward(x);
         let dissimilarity = match self.shape.dissimilarity {
             Dissimilarity::Off => None,
@@ -157,14 +158,22 @@ impl AttentionCritic {
             Dissimilarity::PreActivation => Some(dissimilarity_weights(pre.swap_dims(0, 1))),
         };
         if let (Some(w), Some(dv), Some(hidden_dv)) = (&dissimilarity, &self.dv, &self.hidden_dv) {
-            // DV_i = Linear_i(concat_j d_ij SE_j) (eq. 16), all i at once:
-            // [i, j, batch, 1] x [1, j, batch, h] -> [i, batch, j x h].
+            // DV_i = Linear_i(concat_j d_ij SE_j) (eq. 16), all i at once.
+            // The Linear over the concatenation is a sum of one block per
+            // j: DV_i = sum_j (d_ij SE_j) W_ij + b_i, which needs no copy
+            // of the [i, batch, j x h] concatenation.
             let dij = w.clone().permute([1, 2, 0]).reshape([n, n, b, 1]);
-            let weighted = (dij * se.reshape([1, n, b, h])).permute([0, 2, 1, 3]).reshape([n, b, n * h]);
-            hidden = hidden + hidden_dv.forward(dv.forward(weighted));
+            let weighted = dij * se.reshape([1, n, b, h]);
+            let blocks = dv.weight.val().reshape([n, n, h, h]);
+            let mut out = weighted.matmul(blocks).sum_dim(1).reshape([n, b, h]);
+            if let Some(bias) = &dv.bias {
+                out = out + bias.val();
+            }
+            hidden = hidden + hidden_dv.forward(out);
         }
         let q = self.q_out.forward(leaky_relu(hidden, SLOPE));
-        CriticOut { q, logits: att.logits, weights: att.weights, dissimilarity }
+        let rows = |t: Tensor<4>| t.reshape([b * heads, n, n]);
+        CriticOut { q, logits: rows(att.logits), weights: rows(att.weights), dissimilarity }
     }
 }
 

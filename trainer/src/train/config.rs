@@ -110,6 +110,11 @@ pub struct TrainConfig {
     pub hyper: Hyper,
     /// The environment (its `episode_len` is the training episode length).
     pub env: EnvConfig,
+    /// A policy file whose actors the run starts from instead of a fresh
+    /// initialisation (e.g. one `trainer imitate` wrote); the critic
+    /// always starts fresh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_actors: Option<std::path::PathBuf>,
 }
 
 impl TrainConfig {
@@ -131,6 +136,7 @@ impl TrainConfig {
             checkpoint_every: 25,
             hyper: algo.hyper(),
             env,
+            init_actors: None,
         }
     }
 

@@ -184,6 +184,21 @@ pub fn new_learner(cfg: &TrainConfig, device: &Device) -> Result<Box<dyn Learner
     })
 }
 
+/// Puts the actors of the policy file at `path` into a fresh learner.
+fn start_actors(cfg: &TrainConfig, learner: &mut dyn Learner, path: &Path) -> Result<()> {
+    let file = crate::io::read_policy(path)?;
+    let context = || format!("cannot start this run from the actors of {}", path.display());
+    if file.meta.obs_scaling != cfg.env.obs_scaling {
+        return Err(anyhow::anyhow!(
+            "they read {:?} observations, the run makes {:?} ones",
+            file.meta.obs_scaling,
+            cfg.env.obs_scaling
+        ))
+        .with_context(context);
+    }
+    learner.load_actors(&file.actors).with_context(context)
+}
+
 fn policy_file(cfg: &TrainConfig, learner: &dyn Learner, episodes: u64) -> Result<PolicyFile> {
     let (arch, env) = (cfg.hyper.actor().clone(), cfg.env.clone());
     crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, learner.export_actors()?)
@@ -212,6 +227,8 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         learner.restore(&c.learner).context("the checkpoint does not fit this run's networks")?;
         progress = c.progress.clone();
         truncate_log(&dir.join(METRICS), progress.episodes)?;
+    } else if let Some(path) = &cfg.init_actors {
+        start_actors(&cfg, learner.as_mut(), path)?;
     }
     let mut buffer = ReplayBuffer::new(n, layout.len(), cfg.buffer);
     let mut rollouts = Rollouts::new(&cfg.env, cfg.envs, learner.export_actors()?)?;
