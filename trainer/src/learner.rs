@@ -156,20 +156,20 @@ impl<C: Module> ActorCritic<C> {
     /// parameters, so Adam's moments for them start at zero. On error
     /// nothing changes.
     pub fn load_actors(&mut self, actors: &[Actor], device: &burn::tensor::Device) -> Result<()> {
-        let current = self.actors.to_core()?;
-        if actors.len() != current.len() {
-            return Err(anyhow!("{} actors given, the run has {} agents", actors.len(), current.len()));
+        let bank = ActorBank::from_core(actors, device)?;
+        let current = &self.actors;
+        if bank.agents() != current.agents() {
+            return Err(anyhow!("{} actors given, the run has {} agents", bank.agents(), current.agents()));
         }
-        if actors[0].arch() != current[0].arch() || actors[0].layout() != current[0].layout() {
+        if bank.arch() != current.arch() || bank.layout() != current.layout() {
             return Err(anyhow!(
                 "the given actors are {:?} over {} inputs; the run's are {:?} over {}",
-                actors[0].arch(),
-                actors[0].layout().len(),
-                current[0].arch(),
-                current[0].layout().len()
+                bank.arch(),
+                bank.layout().len(),
+                current.arch(),
+                current.layout().len()
             ));
         }
-        let bank = ActorBank::from_core(actors, device)?;
         self.target_actors = bank.valid();
         self.actors = bank;
         Ok(())

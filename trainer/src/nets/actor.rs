@@ -84,6 +84,16 @@ impl ActorBank {
         self.agents
     }
 
+    /// Their architecture.
+    pub fn arch(&self) -> &ActorArch {
+        &self.arch
+    }
+
+    /// The observation layout they read.
+    pub fn layout(&self) -> &ObsLayout {
+        &self.layout
+    }
+
     /// Logits of every agent for its observations.
     ///
     /// # Shapes
