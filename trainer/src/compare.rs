@@ -112,6 +112,8 @@ impl Run {
                     .with_context(|| format!("{} line {} is not an episode", log_path.display(), k + 1))
             })
             .collect::<Result<Vec<EpisodeRecord>>>()?;
+        // Curves are the learners' own episodes, not the planner's.
+        let log = log.into_iter().filter(|e| !e.guided).collect();
         Ok(Self { dir: dir.to_path_buf(), config, log })
     }
 
@@ -375,6 +377,7 @@ mod tests {
                     attention_entropy: None,
                     dissimilarity_nonzero: None,
                     wall_seconds: 0.0,
+                    guided: false,
                 })
                 .collect()
         };

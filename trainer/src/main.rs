@@ -162,6 +162,15 @@ struct TrainArgs {
     /// fresh.
     #[arg(long)]
     init_actors: Option<std::path::PathBuf>,
+    /// Planner-guided exploration: the scripted planner flies this many of
+    /// the --envs environments, so the replay buffer holds deliveries from
+    /// the start; their episodes are logged with `"guided": true` and left
+    /// out of curves [default: 0, the paper's protocol].
+    #[arg(long)]
+    guide_envs: Option<usize>,
+    /// With --guide-envs: stop guiding at this episode [default: never].
+    #[arg(long)]
+    guide_episodes: Option<u64>,
     /// Where the networks train: `cpu` (burn's flex backend) or `wgpu`
     /// (a GPU, in a build with `--features wgpu`).
     #[arg(long, default_value = "cpu")]
@@ -231,6 +240,8 @@ impl TrainArgs {
         }
         c.normalise_rewards = !self.raw_rewards;
         c.init_actors = self.init_actors.clone();
+        set!(guide_envs <- guide_envs);
+        c.guide_episodes = self.guide_episodes;
         c.validate()?;
         Ok(c)
     }

@@ -115,6 +115,19 @@ pub struct TrainConfig {
     /// always starts fresh.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_actors: Option<std::path::PathBuf>,
+    /// Planner-guided exploration: this many of the `envs` environments
+    /// are flown by the scripted planner instead of the actors (0: none,
+    /// the paper's protocol). See [`super::rollout`].
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub guide_envs: usize,
+    /// With `guide_envs`: guide only the batches of episodes that start
+    /// before this episode (none: the whole run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guide_episodes: Option<u64>,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 impl TrainConfig {
@@ -137,6 +150,17 @@ impl TrainConfig {
             hyper: algo.hyper(),
             env,
             init_actors: None,
+            guide_envs: 0,
+            guide_episodes: None,
+        }
+    }
+
+    /// How many environments the planner flies in the batch of episodes
+    /// that starts at episode `first` (0-based).
+    pub fn guided_envs(&self, first: u64) -> usize {
+        match self.guide_episodes {
+            Some(until) if first >= until => 0,
+            _ => self.guide_envs,
         }
     }
 
@@ -157,6 +181,16 @@ impl TrainConfig {
         }
         if self.envs > 1024 {
             bail!("envs must be at most 1024, got {}", self.envs);
+        }
+        if self.guide_envs >= self.envs {
+            bail!(
+                "guide_envs must leave the actors at least one of the {} environments, got {}",
+                self.envs,
+                self.guide_envs
+            );
+        }
+        if self.guide_episodes.is_some() && self.guide_envs == 0 {
+            bail!("guide_episodes needs guide_envs (how many environments the planner flies)");
         }
         if self.checkpoint_every == 0 {
             bail!("checkpoint_every must be at least 1");
@@ -195,6 +229,19 @@ mod tests {
         let mut c = TrainConfig::paper(Algo::Fmaac);
         c.batch = 0;
         assert!(c.validate().unwrap_err().to_string().contains("batch"));
+        let mut c = TrainConfig::paper(Algo::Fmaac);
+        c.guide_envs = 1;
+        assert!(c.validate().unwrap_err().to_string().contains("guide_envs"));
+        c.envs = 4;
+        c.validate().unwrap();
+        c.guide_episodes = Some(100);
+        assert_eq!((c.guided_envs(96), c.guided_envs(100)), (1, 0));
+        c.guide_envs = 0;
+        assert!(c.validate().unwrap_err().to_string().contains("guide_envs"));
+        // A config without the guide fields (an older run's) reads back
+        // unguided, and an unguided one writes none.
+        let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
+        assert!(!json.contains("guide"));
         let mut c = TrainConfig::paper(Algo::Maac);
         c.hyper = Hyper::Maac(MaacHyper { heads: 3, ..MaacHyper::maac() });
         assert!(c.validate().unwrap_err().to_string().contains("heads"));

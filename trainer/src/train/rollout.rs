@@ -4,10 +4,17 @@
 //! after every update cycle), one environment per rayon task; transitions
 //! reach the replay buffer in environment order, so a run is the same
 //! whatever the thread count.
+//!
+//! An environment can instead be *guided*: flown by the scripted planner
+//! (sampling its action probabilities) for the episode. Its transitions
+//! fill the buffer like any others; the off-policy critic and actors learn
+//! from them what delivering looks like, which the learners' own
+//! exploration almost never shows them early on.
 
 use anyhow::Result;
 use fmaac_core::nn::Actor;
-use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, NeuralPolicy, Policy};
+use fmaac_core::sensors::Scale;
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy};
 use rayon::prelude::*;
 
 use crate::replay::ReplayBuffer;
@@ -35,6 +42,9 @@ struct Slot {
     env: Env,
     rng: EnvRng,
     policy: NeuralPolicy,
+    planner: HeuristicPolicy,
+    /// Whether the planner flies this episode.
+    guided: bool,
     obs: Vec<f32>,
     probs: Vec<f32>,
     actions: Vec<Action>,
@@ -56,6 +66,8 @@ impl Rollouts {
                     env: Env::new(cfg.clone())?,
                     rng: EnvRng::new(0),
                     policy: NeuralPolicy::new(actors.clone()),
+                    planner: HeuristicPolicy::new(Scale::for_config(cfg)),
+                    guided: false,
                     obs: Vec::new(),
                     probs: vec![0.0; n * Action::COUNT],
                     actions: vec![Action::Hover; n],
@@ -66,12 +78,14 @@ impl Rollouts {
         Ok(Self { slots })
     }
 
-    /// Starts episode `first + k` in environment k.
-    pub fn reset(&mut self, seed: u64, first: u64) {
+    /// Starts episode `first + k` in environment k; the first `guided`
+    /// environments are flown by the planner this episode.
+    pub fn reset(&mut self, seed: u64, first: u64, guided: usize) {
         for (k, s) in self.slots.iter_mut().enumerate() {
             let e = first + k as u64;
             s.env.reset(derive_seed(seed, stream::ENV, e));
             s.rng = EnvRng::new(derive_seed(seed, stream::ACT, e));
+            s.guided = k < guided;
         }
     }
 
@@ -92,7 +106,8 @@ impl Rollouts {
                 s.obs.clear();
                 s.obs.extend_from_slice(s.env.observations());
                 let layout = *s.env.layout();
-                s.policy.act(&s.obs, &layout, ActMode::Sample, &mut s.rng, &mut s.probs, &mut s.actions);
+                let policy: &mut dyn Policy = if s.guided { &mut s.planner } else { &mut s.policy };
+                policy.act(&s.obs, &layout, ActMode::Sample, &mut s.rng, &mut s.probs, &mut s.actions);
                 for (i, a) in s.indices.iter_mut().zip(&s.actions) {
                     *i = *a as u8;
                 }
@@ -108,9 +123,10 @@ impl Rollouts {
         Ok(self.slots.iter().all(|s| s.env.is_done()))
     }
 
-    /// The environments, for their episode metrics.
-    pub fn envs(&self) -> impl Iterator<Item = &Env> {
-        self.slots.iter().map(|s| &s.env)
+    /// The environments, for their episode metrics, each with whether
+    /// the planner flew its episode.
+    pub fn envs(&self) -> impl Iterator<Item = (&Env, bool)> {
+        self.slots.iter().map(|s| (&s.env, s.guided))
     }
 
     /// How many environments step together.

@@ -56,6 +56,10 @@ pub struct EpisodeRecord {
     pub dissimilarity_nonzero: Option<f64>,
     /// Training wall time of the run so far (s).
     pub wall_seconds: f64,
+    /// Whether the scripted planner flew this episode (planner-guided
+    /// exploration) rather than the actors.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub guided: bool,
 }
 
 /// How `train` runs.
@@ -92,7 +96,7 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Environment steps per second in this session, updates included.
     pub env_steps_per_sec: f64,
-    /// Mean episode reward of the last (up to) 20 episodes.
+    /// Mean episode reward of the last (up to) 20 episodes the actors flew.
     pub recent_mean_reward: f64,
     /// The policy file written.
     pub policy: PathBuf,
@@ -263,7 +267,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         if rollouts.len() != k {
             rollouts = Rollouts::new(&cfg.env, k, learner.export_actors()?)?;
         }
-        rollouts.reset(cfg.seed, progress.episodes);
+        rollouts.reset(cfg.seed, progress.episodes, cfg.guided_envs(progress.episodes));
         let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {
@@ -286,7 +290,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         progress.wall_seconds = base_wall + session.elapsed().as_secs_f64();
         let m = |f: fn(&UpdateStats) -> f64| mean(stats.iter().map(f));
         let mut lines = String::new();
-        for (j, env) in rollouts.envs().enumerate() {
+        for (j, (env, guided)) in rollouts.envs().enumerate() {
             let em = env.metrics();
             let rec = EpisodeRecord {
                 episode: progress.episodes + j as u64 + 1,
@@ -304,10 +308,13 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
                 attention_entropy: mean(stats.iter().filter_map(|s| s.attention_entropy)),
                 dissimilarity_nonzero: mean(stats.iter().filter_map(|s| s.dissimilarity_nonzero)),
                 wall_seconds: progress.wall_seconds,
+                guided,
             };
-            recent.push_back(rec.mean_episode_reward);
-            if recent.len() > 20 {
-                recent.pop_front();
+            if !guided {
+                recent.push_back(rec.mean_episode_reward);
+                if recent.len() > 20 {
+                    recent.pop_front();
+                }
             }
             lines.push_str(&serde_json::to_string(&rec)?);
             lines.push('\n');
