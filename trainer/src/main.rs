@@ -159,7 +159,7 @@ struct TrainArgs {
     raw_obs: bool,
     /// Start the actors from this policy file's (e.g. what `trainer
     /// imitate` wrote) instead of a fresh initialisation; the critic starts
-    /// fresh.
+    /// fresh. A file with fewer actors than UAVs lends them round-robin.
     #[arg(long)]
     init_actors: Option<std::path::PathBuf>,
     /// Planner-guided exploration: the scripted planner flies this many of

@@ -40,6 +40,15 @@ fn a_run_starts_from_the_given_actors_and_rejects_foreign_ones() {
     let plain = train(&d.join("plain"), cfg.clone(), None, &opts).unwrap();
     assert_ne!(io::read_policy(&plain.policy).unwrap().actors, start.actors);
 
+    // One actor starts both UAVs of the run.
+    let one = init::random_policy(ActorArch::fusion(), "fmaac", cfg.env.clone(), 9).unwrap();
+    let meta = fmaac_core::PolicyMeta { agents_trained: 1, ..one.meta.clone() };
+    let one = fmaac_core::PolicyFile { meta, actors: one.actors[..1].to_vec() };
+    let path = d.join("one.safetensors");
+    io::write_policy(&path, &one).unwrap();
+    let run = train(&d.join("lent"), TrainConfig { init_actors: Some(path), ..cfg.clone() }, None, &opts).unwrap();
+    assert_eq!(io::read_policy(&run.policy).unwrap().actors, [one.actors[0].clone(), one.actors[0].clone()]);
+
     // MAAC's actors do not fit an F-MAAC run; raw-observation actors do
     // not fit a run that scales them.
     let mlp = d.join("mlp.safetensors");

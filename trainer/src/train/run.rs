@@ -188,7 +188,10 @@ pub fn new_learner(cfg: &TrainConfig, device: &Device) -> Result<Box<dyn Learner
     })
 }
 
-/// Puts the actors of the policy file at `path` into a fresh learner.
+/// Puts the actors of the policy file at `path` into a fresh learner. A
+/// file with fewer actors than the run has UAVs lends them round-robin,
+/// as `trainer eval` does (UAV i gets actor i mod k), so a policy trained
+/// with fewer UAVs can start a run with more.
 fn start_actors(cfg: &TrainConfig, learner: &mut dyn Learner, path: &Path) -> Result<()> {
     let file = crate::io::read_policy(path)?;
     let context = || format!("cannot start this run from the actors of {}", path.display());
@@ -200,7 +203,9 @@ fn start_actors(cfg: &TrainConfig, learner: &mut dyn Learner, path: &Path) -> Re
         ))
         .with_context(context);
     }
-    learner.load_actors(&file.actors).with_context(context)
+    let (k, n) = (file.actors.len(), cfg.env.num_agents);
+    let actors = if k > 0 && k < n { (0..n).map(|i| file.actors[i % k].clone()).collect() } else { file.actors };
+    learner.load_actors(&actors).with_context(context)
 }
 
 fn policy_file(cfg: &TrainConfig, learner: &dyn Learner, episodes: u64) -> Result<PolicyFile> {
