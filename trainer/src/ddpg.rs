@@ -202,8 +202,10 @@ impl Learner for Ddpg {
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
         let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
         grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.clip);
-        let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
-        self.nets.actors = self.nets.actor_optim.step(self.hyper.lr_actor, actors, g);
+        if !self.nets.hold_actors {
+            let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
+            self.nets.actors = self.nets.actor_optim.step(self.hyper.lr_actor, actors, g);
+        }
 
         self.nets.soft_update_targets(self.hyper.tau);
 
@@ -233,6 +235,10 @@ impl Learner for Ddpg {
 
     fn load_actors(&mut self, actors: &[fmaac_core::nn::Actor]) -> Result<()> {
         self.nets.load_actors(actors, &self.device)
+    }
+
+    fn hold_actors(&mut self, hold: bool) {
+        self.nets.hold_actors = hold;
     }
 }
 

@@ -27,6 +27,9 @@ pub trait Learner {
     /// Replaces the actors (and their targets) by `actors`, e.g. a policy
     /// file's, keeping the critic; on error nothing changes.
     fn load_actors(&mut self, actors: &[Actor]) -> Result<()>;
+    /// While `hold` is set, updates train the critic only and leave the
+    /// actors (and so their targets) where they are.
+    fn hold_actors(&mut self, hold: bool);
 }
 
 /// What one update measured, for the training log.
@@ -112,12 +115,15 @@ pub struct ActorCritic<C: Module> {
     pub actor_optim: ModuleOptimizer,
     /// The critic's Adam.
     pub critic_optim: ModuleOptimizer,
+    /// Skip the actors' steps ([`Learner::hold_actors`]).
+    pub hold_actors: bool,
 }
 
 impl<C: Module> ActorCritic<C> {
     /// Fresh networks; the targets start as copies.
     pub fn new(actors: ActorBank, critic: C, actor_optim: ModuleOptimizer, critic_optim: ModuleOptimizer) -> Self {
-        Self { target_actors: actors.valid(), target_critic: critic.valid(), actors, critic, actor_optim, critic_optim }
+        let (target_actors, target_critic) = (actors.valid(), critic.valid());
+        Self { target_actors, target_critic, actors, critic, actor_optim, critic_optim, hold_actors: false }
     }
 
     /// The actors in plain Rust.

@@ -220,6 +220,10 @@ impl Learner for Maac {
         self.nets.load_actors(actors, &self.device)
     }
 
+    fn hold_actors(&mut self, hold: bool) {
+        self.nets.hold_actors = hold;
+    }
+
     /// One update on `batch` (see the module docs).
     fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
         let (n, b, d) = (self.agents, batch.size, self.obs_dim);
@@ -293,8 +297,10 @@ impl Learner for Maac {
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
         let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
         grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.actor_clip);
-        let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
-        self.nets.actors = self.nets.actor_optim.step(self.hyper.lr_actor, actors, g);
+        if !self.nets.hold_actors {
+            let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
+            self.nets.actors = self.nets.actor_optim.step(self.hyper.lr_actor, actors, g);
+        }
 
         // Targets follow.
         self.nets.soft_update_targets(self.hyper.tau);

@@ -171,6 +171,11 @@ struct TrainArgs {
     /// With --guide-envs: stop guiding at this episode [default: never].
     #[arg(long)]
     guide_episodes: Option<u64>,
+    /// Updates during which the actors keep their starting parameters
+    /// while the fresh critic learns their values (for --init-actors)
+    /// [default: 0].
+    #[arg(long)]
+    actor_warmup: Option<u64>,
     /// Where the networks train: `cpu` (burn's flex backend) or `wgpu`
     /// (a GPU, in a build with `--features wgpu`).
     #[arg(long, default_value = "cpu")]
@@ -242,6 +247,7 @@ impl TrainArgs {
         c.init_actors = self.init_actors.clone();
         set!(guide_envs <- guide_envs);
         c.guide_episodes = self.guide_episodes;
+        set!(actor_warmup <- actor_warmup);
         c.validate()?;
         Ok(c)
     }

@@ -40,6 +40,18 @@ fn a_run_starts_from_the_given_actors_and_rejects_foreign_ones() {
     let plain = train(&d.join("plain"), cfg.clone(), None, &opts).unwrap();
     assert_ne!(io::read_policy(&plain.policy).unwrap().actors, start.actors);
 
+    // With a warm-up longer than the run, updates leave the actors as they
+    // started.
+    let mut warm = cfg.clone();
+    (warm.batch, warm.steps_per_update, warm.actor_warmup) = (16, 10, 1_000);
+    warm.init_actors = Some(d.join("start.safetensors"));
+    let run = train(&d.join("warm"), warm.clone(), None, &opts).unwrap();
+    assert!(run.updates > 0);
+    assert_eq!(io::read_policy(&run.policy).unwrap().actors, start.actors);
+    warm.actor_warmup = 0;
+    let run = train(&d.join("cold"), warm, None, &opts).unwrap();
+    assert_ne!(io::read_policy(&run.policy).unwrap().actors, start.actors);
+
     // One actor starts both UAVs of the run.
     let one = init::random_policy(ActorArch::fusion(), "fmaac", cfg.env.clone(), 9).unwrap();
     let meta = fmaac_core::PolicyMeta { agents_trained: 1, ..one.meta.clone() };

@@ -124,6 +124,16 @@ pub struct TrainConfig {
     /// before this episode (none: the whole run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub guide_episodes: Option<u64>,
+    /// Updates at the start of the run during which the actors keep the
+    /// parameters they started with, so a fresh critic first learns their
+    /// values (0: none). With `init_actors`, an untrained critic would
+    /// otherwise steer good actors away within a few hundred updates.
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub actor_warmup: u64,
+}
+
+fn is_zero_u64(v: &u64) -> bool {
+    *v == 0
 }
 
 fn is_zero(v: &usize) -> bool {
@@ -152,6 +162,7 @@ impl TrainConfig {
             init_actors: None,
             guide_envs: 0,
             guide_episodes: None,
+            actor_warmup: 0,
         }
     }
 

@@ -283,6 +283,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             if progress.env_steps / spu > before / spu && buffer.len() >= cfg.batch {
                 for _ in 0..cfg.updates_per_cycle {
                     buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch);
+                    learner.hold_actors(progress.updates < cfg.actor_warmup);
                     stats.push(learner.update(&batch, &mut rng));
                     progress.updates += 1;
                 }
