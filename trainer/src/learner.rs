@@ -27,8 +27,9 @@ pub trait Learner {
     /// Replaces the actors (and their targets) by `actors`, e.g. a policy
     /// file's, keeping the critic; on error nothing changes.
     fn load_actors(&mut self, actors: &[Actor]) -> Result<()>;
-    /// While `hold` is set, updates train the critic only and leave the
-    /// actors (and so their targets) where they are.
+    /// While `hold` is set, updates train the critic and leave the actors
+    /// (and so their targets) where they are: their optimiser steps with a
+    /// zero learning rate, so its moments are ready when the hold ends.
     fn hold_actors(&mut self, hold: bool);
 }
 
