@@ -1,6 +1,7 @@
 // End-to-end test of the playground page in Debian's Chromium, driven by
 // playwright-core: it loads without console errors, draws a non-blank
-// canvas, starts on the policy its index marks as default, reacts to the
+// canvas, starts on the policy its index marks as default (the bundled
+// F-MAAC policy, which delivers cargo there), reacts to the
 // UAV knob, survives a corrupt policy file, and meets its frame budget.
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
 // to target-e2e/.
@@ -67,6 +68,16 @@ test('the page loads without console errors and the simulation runs', async () =
   await page.waitForTimeout(1000);
   assert.ok((await stepCount()) > first, 'steps advance');
   assert.deepEqual(consoleErrors, []);
+});
+
+test('the bundled F-MAAC policy drives the UAVs from the start and delivers cargo', async () => {
+  assert.equal(await page.inputValue('#bundled'), 'fmaac.safetensors');
+  assert.match(await page.textContent('#policy-info'), /fmaac/);
+  await page.fill('#speed', '20');
+  await page.dispatchEvent('#speed', 'input');
+  await page.waitForFunction(() => Number(document.querySelector('#stat-score').textContent) > 0, null,
+    { timeout: 60_000 });
+  figures.steps_to_first_delivery = await stepCount();
 });
 
 test('the canvas is not blank', async () => {

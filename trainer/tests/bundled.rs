@@ -1,0 +1,44 @@
+//! The policies the playground bundles (`www/policies`): every entry of
+//! the index is a readable policy file, exactly one is the default and it
+//! is F-MAAC's, and each one delivers cargo on the default environment
+//! where random play delivers none.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::Path;
+
+use fmaac_core::{ActMode, EnvConfig, NeuralPolicy, RandomPolicy};
+use fmaac_trainer::{eval, io};
+
+#[derive(serde::Deserialize)]
+struct Entry {
+    label: String,
+    file: String,
+    #[serde(default)]
+    default: bool,
+}
+
+/// Score of two 1000-step greedy episodes of the default environment.
+fn score(cfg: &EnvConfig, policy: &mut dyn fmaac_core::Policy) -> f64 {
+    (0..2).map(|s| eval::run_episode(cfg, policy, ActMode::Greedy, 500 + s).unwrap().score).sum()
+}
+
+#[test]
+fn bundled_policies_load_and_deliver() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../www/policies");
+    let index: Vec<Entry> = serde_json::from_str(&std::fs::read_to_string(dir.join("index.json")).unwrap()).unwrap();
+    assert!(!index.is_empty(), "nothing bundled");
+    let defaults: Vec<&Entry> = index.iter().filter(|e| e.default).collect();
+    assert_eq!(defaults.len(), 1, "exactly one default");
+    let cfg = EnvConfig { episode_len: 1000, ..EnvConfig::default() };
+    assert_eq!(score(&cfg, &mut RandomPolicy), 0.0);
+    for e in &index {
+        let file = io::read_policy(&dir.join(&e.file)).unwrap();
+        if e.default {
+            assert_eq!(file.meta.algorithm, "fmaac", "{}", e.label);
+        }
+        let cfg = file.adapt_env(cfg.clone());
+        let s = score(&cfg, &mut NeuralPolicy::new(file.actors));
+        assert!(s >= 5.0, "{} scored {s} in two episodes", e.label);
+    }
+}
