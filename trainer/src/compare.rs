@@ -190,7 +190,9 @@ pub fn band(label: &str, runs: &[&Run], window: usize, kind: BandKind) -> Band {
             BandKind::Std => (s.mean - s.std, s.mean + s.std),
             BandKind::Range => (s.min, s.max),
         };
-        b.x.push((k + 1) as f64);
+        // The run's own episode numbers: with guided episodes left out,
+        // the k-th curve point is not episode k + 1.
+        b.x.push(runs.first().and_then(|r| r.log.get(k)).map_or((k + 1) as f64, |e| e.episode as f64));
         b.mean.push(s.mean);
         b.lo.push(lo);
         b.hi.push(hi);
