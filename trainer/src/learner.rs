@@ -116,7 +116,7 @@ pub struct ActorCritic<C: Module> {
     pub actor_optim: ModuleOptimizer,
     /// The critic's Adam.
     pub critic_optim: ModuleOptimizer,
-    /// Skip the actors' steps ([`Learner::hold_actors`]).
+    /// Step the actors with a zero learning rate ([`Learner::hold_actors`]).
     pub hold_actors: bool,
 }
 

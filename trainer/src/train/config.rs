@@ -126,8 +126,9 @@ pub struct TrainConfig {
     pub guide_episodes: Option<u64>,
     /// Updates at the start of the run during which the actors keep the
     /// parameters they started with, so a fresh critic first learns their
-    /// values (0: none). With `init_actors`, an untrained critic would
-    /// otherwise steer good actors away within a few hundred updates.
+    /// values (0: none). Meant for `init_actors`, where an untrained
+    /// critic steers good actors away within a few hundred updates (in our
+    /// runs the hold delayed that but did not prevent it).
     #[serde(default, skip_serializing_if = "is_zero_u64")]
     pub actor_warmup: u64,
 }
