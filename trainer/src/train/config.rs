@@ -129,16 +129,14 @@ pub struct TrainConfig {
     /// values (0: none). Meant for `init_actors`, where an untrained
     /// critic steers good actors away within a few hundred updates (in our
     /// runs the hold delayed that but did not prevent it).
-    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub actor_warmup: u64,
 }
 
-fn is_zero_u64(v: &u64) -> bool {
-    *v == 0
-}
-
-fn is_zero(v: &usize) -> bool {
-    *v == 0
+/// Leaves a count that is off (zero) out of `config.json`, so configs
+/// without the field read back the same.
+fn is_zero<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 impl TrainConfig {
