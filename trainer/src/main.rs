@@ -18,10 +18,7 @@ use fmaac_trainer::train::many::{Job, Start};
 use fmaac_trainer::train::{self, Algo, Hyper, RunOptions, TrainConfig};
 use fmaac_trainer::{bench, eval, init, io};
 
-/// mimalloc keeps freed tensor buffers for reuse; the system allocator
-/// hands them back to the kernel and pays page faults on the next update.
-#[global_allocator]
-static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+mod alloc;
 
 /// Train, evaluate and benchmark multi-UAV delivery policies (F-MAAC paper).
 #[derive(Parser, Debug)]
@@ -510,6 +507,7 @@ fn print_comparison(report: &fmaac_trainer::compare::CompareReport) {
 }
 
 fn main() -> Result<()> {
+    alloc::keep_freed_memory();
     match Cli::parse().command {
         Command::Train(a) => {
             let device = device_of(&a.device)?;
