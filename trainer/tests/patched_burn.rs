@@ -1,11 +1,16 @@
-//! The patched burn-flex leaves a product's output buffer uninitialised
-//! and lets gemm overwrite it (third_party/README.md). These products run
-//! right after a freed block of the output's size was filled with NaN, so
-//! a buffer that gemm read, or did not write in full, shows up as NaN or
-//! as a wrong value.
+//! What the patched burn crates in `third_party/` (see its README) must
+//! still compute.
+//!
+//! - burn-flex leaves a product's output buffer uninitialised and lets
+//!   gemm overwrite it. These products run right after a freed block of
+//!   the output's size was filled with NaN, so a buffer that gemm read,
+//!   or did not write in full, shows up as NaN or as a wrong value.
+//! - burn-autodiff's leaky ReLU is one taped operation with its own
+//!   backward pass.
 
 #![allow(clippy::unwrap_used)]
 
+use burn::tensor::activation::leaky_relu;
 use burn::tensor::{Device, Distribution, Tensor, TensorData};
 
 /// Fills and frees a few blocks of `len` floats, so the allocator's next
@@ -77,4 +82,20 @@ fn an_empty_inner_dimension_gives_zeros() {
     let b = Tensor::<3>::zeros([2, 0, 5], &device);
     poison(2 * 6 * 5);
     assert_eq!(values(a.matmul(b)), vec![0.0; 60]);
+}
+
+#[test]
+fn leaky_relu_and_its_gradient() {
+    let device = Device::flex().autodiff();
+    let x =
+        Tensor::<1>::from_data(TensorData::new(vec![-2.0f32, -0.5, 0.0, 1.5, f32::NAN], [5]), &device).require_grad();
+    let w = Tensor::<1>::from_data(TensorData::new(vec![1.0f32, 2.0, 3.0, 4.0, 0.0], [5]), &device);
+    let y = leaky_relu(x.clone(), 0.01);
+    let out = values(y.clone().inner());
+    assert_eq!(&out[..4], &[-0.02, -0.005, 0.0, 1.5]);
+    assert!(out[4].is_nan(), "NaN passes through");
+    // d/dx sum(w * leaky(x)) = w where x >= 0, 0.01 w where x < 0.
+    let grads = (y * w).sum().backward();
+    let g = values(x.grad(&grads).unwrap());
+    assert_eq!(&g[..4], &[0.01, 0.02, 3.0, 4.0]);
 }
