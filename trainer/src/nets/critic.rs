@@ -158,23 +158,28 @@ impl AttentionCritic {
             Dissimilarity::PreActivation => Some(dissimilarity_weights(pre.swap_dims(0, 1))),
         };
         if let (Some(w), Some(dv), Some(hidden_dv)) = (&dissimilarity, &self.dv, &self.hidden_dv) {
-            // DV_i = Linear_i(concat_j d_ij SE_j) (eq. 16), all i at once.
-            // The Linear over the concatenation is a sum of one block per
-            // j: DV_i = sum_j (d_ij SE_j) W_ij + b_i, which needs no copy
-            // of the [i, batch, j x h] concatenation.
-            let dij = w.clone().permute([1, 2, 0]).reshape([n, n, b, 1]);
-            let weighted = dij * se.reshape([1, n, b, h]);
-            let blocks = dv.weight.val().reshape([n, n, h, h]);
-            let mut out = weighted.matmul(blocks).sum_dim(1).reshape([n, b, h]);
-            if let Some(bias) = &dv.bias {
-                out = out + bias.val();
-            }
-            hidden = hidden + hidden_dv.forward(out);
+            hidden = hidden + hidden_dv.forward(dissimilarity_values(dv, w.clone(), se));
         }
         let q = self.q_out.forward(leaky_relu(hidden, SLOPE));
         let rows = |t: Tensor<4>| t.reshape([b * heads, n, n]);
         CriticOut { q, logits: rows(att.logits), weights: rows(att.weights), dissimilarity }
     }
+}
+
+/// F-MAAC's DV layer (eq. 16) for every agent i at once: `DV_i =
+/// Linear_i(concat_j d_ij SE_j)`. The concatenations, `[i, batch, j x h]`,
+/// are one broadcast product, and each agent's Linear reads its own in one
+/// matmul (`dv` holds one `[j x h, h]` block per agent).
+///
+/// # Shapes
+/// - `weights`: the d_ij, `[batch, agents, agents]`
+/// - `se`: the SE_j, `[agents, batch, h]`
+/// - output: `[agents, batch, h]`
+fn dissimilarity_values(dv: &AgentLinear, weights: Tensor<3>, se: Tensor<3>) -> Tensor<3> {
+    let [n, b, h] = se.dims();
+    let dij = weights.permute([1, 0, 2]).reshape([n, b, n, 1]);
+    let se_j = se.swap_dims(0, 1).reshape([1, b, n, h]);
+    dv.forward((dij * se_j).reshape([n, b, n * h]))
 }
 
 /// MAAC's attention regulariser: per agent i and head, the mean square of
@@ -220,6 +225,34 @@ mod tests {
             let moved = agent_q(&out, 0).iter().zip(&agent_q(&theirs, 0)).any(|(a, b)| (a - b).abs() > 1e-7);
             assert!(moved, "agent 1's action reaches Q_0");
             assert_eq!(out.dissimilarity.is_some(), dissimilarity != Dissimilarity::Off);
+        }
+    }
+
+    /// The batched DV layer against eq. 16 written out for each agent:
+    /// the concatenation of d_ij SE_j over j, then agent i's Linear.
+    #[test]
+    fn dv_is_each_agents_linear_over_its_weighted_concatenation() {
+        let device = Device::flex();
+        device.seed(4);
+        let (n, b, h) = (3, 4, 5);
+        let dv = AgentLinear::init(n, n * h, h, n * h, true, &device);
+        let w = Tensor::<3>::random([b, n, n], Distribution::Uniform(0.0, 1.0), &device);
+        let se = Tensor::<3>::random([n, b, h], Distribution::Normal(0.0, 1.0), &device);
+        let got = dissimilarity_values(&dv, w.clone(), se.clone()).into_data().try_to_vec::<f32>().unwrap();
+        for i in 0..n {
+            let parts: Vec<Tensor<2>> = (0..n)
+                .map(|j| {
+                    let dij = w.clone().narrow(1, i, 1).narrow(2, j, 1).reshape([b, 1]);
+                    se.clone().narrow(0, j, 1).reshape([b, h]) * dij
+                })
+                .collect();
+            let weight = dv.weight.val().narrow(0, i, 1).reshape([n * h, h]);
+            let bias = dv.bias.as_ref().unwrap().val().narrow(0, i, 1).reshape([1, h]);
+            let want = (Tensor::cat(parts, 1).matmul(weight) + bias).into_data().try_to_vec::<f32>().unwrap();
+            for (k, want) in want.iter().enumerate() {
+                let got = got[i * b * h + k];
+                assert!((got - want).abs() < 1e-5, "agent {i}, element {k}: {got} vs {want}");
+            }
         }
     }
 
