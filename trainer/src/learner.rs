@@ -127,6 +127,13 @@ impl<C: Module> ActorCritic<C> {
         Self { target_actors, target_critic, actors, critic, actor_optim, critic_optim, hold_actors: false }
     }
 
+    /// The rate of the actors' next step, `lr` or 0 while they are held.
+    /// Held actors still step: Adam's moments learn the gradients' scale,
+    /// so the first real steps after the hold are not full-size.
+    pub fn actor_lr(&self, lr: f64) -> f64 {
+        if self.hold_actors { 0.0 } else { lr }
+    }
+
     /// The actors in plain Rust.
     pub fn export_actors(&self) -> Result<Vec<Actor>> {
         self.actors.to_core()

@@ -297,9 +297,7 @@ impl Learner for Maac {
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
         let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
         grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.actor_clip);
-        // Held actors step with a zero rate: Adam's moments still learn the
-        // gradients' scale, so the first real steps are not full-size.
-        let lr = if self.nets.hold_actors { 0.0 } else { self.hyper.lr_actor };
+        let lr = self.nets.actor_lr(self.hyper.lr_actor);
         let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
         self.nets.actors = self.nets.actor_optim.step(lr, actors, g);
 
