@@ -319,8 +319,10 @@ async function main() {
       $('policy').querySelector('option[value=file]').disabled = false;
       $('policy').value = 'file';
       const evalText = info.eval ? `, eval Score ${info.eval.score_mean.toFixed(1)}` : '';
+      const actorsText = info.actors === 1 ? '1 shared actor' : `${info.actors} actors`;
+      const periodText = info.decision_period > 1 ? `, decides every ${info.decision_period} steps` : '';
       $('policy-info').textContent =
-        `${name}: ${info.algorithm}, ${info.actors} actors, ${info.episodes} training episodes${evalText}`;
+        `${name}: ${info.algorithm}, ${actorsText}, ${info.episodes} training episodes${periodText}${evalText}`;
       state.history = [];
       showError('');
     } catch (e) {

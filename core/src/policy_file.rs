@@ -66,7 +66,8 @@ pub struct PolicyMeta {
     pub layout: ObsLayout,
     /// The observation scaling they were trained on.
     pub obs_scaling: ObsScaling,
-    /// Number of actors (one per UAV in training).
+    /// Number of actors: one per UAV in training, or one shared by every
+    /// UAV (parameter sharing; `env.num_agents` says how many flew).
     pub agents_trained: usize,
     /// The training environment.
     pub env: EnvConfig,
@@ -77,6 +78,23 @@ pub struct PolicyMeta {
     /// Evaluation at export time, if one was run.
     #[serde(default)]
     pub eval: Option<EvalSummary>,
+    /// Physics steps each decision lasts: the actors choose every `k`
+    /// steps and the action is held in between (ML-Agents'
+    /// DecisionPeriod). Files written before it existed, and files with
+    /// k = 1, leave it out.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub decision_period: u32,
+}
+
+/// Longest decision period accepted (a tenth of the default episode).
+pub const MAX_DECISION_PERIOD: u32 = 100;
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(k: &u32) -> bool {
+    *k == 1
 }
 
 /// A policy file in memory.
@@ -173,6 +191,12 @@ impl PolicyMeta {
         }
         if let Err(e) = self.env.validate() {
             return bad(format!("env: {e}"));
+        }
+        if !(1..=MAX_DECISION_PERIOD).contains(&self.decision_period) {
+            return bad(format!(
+                "decision_period must be between 1 and {MAX_DECISION_PERIOD}, got {}",
+                self.decision_period
+            ));
         }
         let expected = ObsLayout::new(self.env.resolved_radar_slots());
         if self.layout != expected {

@@ -8,7 +8,7 @@ use fmaac_core::{ActMode, Env, EnvConfig, EnvRng, HeuristicPolicy, Policy, Rando
 fn score(cfg: &EnvConfig, policy: &mut dyn Policy, seed: u64) -> (f32, u32) {
     let mut env = Env::new(cfg.clone()).unwrap();
     env.reset(seed);
-    fmaac_core::policy::play(&mut env, policy, ActMode::Greedy, &mut EnvRng::new(seed), cfg.episode_len).unwrap();
+    fmaac_core::policy::play(&mut env, policy, ActMode::Greedy, &mut EnvRng::new(seed), cfg.episode_len, 1).unwrap();
     (env.metrics().score(), env.metrics().big_delivered)
 }
 

@@ -47,6 +47,7 @@ fn policy(arch: ActorArch, agents: usize, seed: u64) -> PolicyFile {
             collisions_mean: 2.0,
             score_per_1000m_mean: 18.75,
         }),
+        decision_period: 1,
     };
     PolicyFile::new(meta, actors).unwrap()
 }
@@ -111,6 +112,65 @@ fn more_uavs_than_actors_reuse_them_round_robin() {
     let cfg = EnvConfig { num_agents: 8, ..EnvConfig::default() };
     assert!(matches!(p.check_env(&cfg), Err(PolicyError::Incompatible(_))));
     assert_eq!(p.check_env(&p.adapt_env(cfg)), Ok(()));
+}
+
+/// A decision period travels in the file; k = 1 (and files from before the
+/// field) leave it out, so they read and write as they always did.
+#[test]
+fn the_decision_period_is_recorded_and_checked() {
+    let mut p = policy(small_mlp(), 2, 4);
+    assert_eq!(p.meta.decision_period, 1);
+    let json = serde_json::to_string(&p.meta).unwrap();
+    assert!(!json.contains("decision_period"), "{json}");
+    p.meta.decision_period = 5;
+    let back = PolicyFile::from_bytes(&p.to_bytes().unwrap()).unwrap();
+    assert_eq!(back.meta.decision_period, 5);
+    for bad in [0, fmaac_core::policy_file::MAX_DECISION_PERIOD + 1] {
+        p.meta.decision_period = bad;
+        let err = PolicyFile::from_bytes(&p.to_bytes().unwrap()).unwrap_err();
+        assert!(matches!(&err, PolicyError::Inconsistent(m) if m.contains("decision_period")), "{err}");
+    }
+    for (name, _) in GOLDEN {
+        let bytes = std::fs::read(data(&format!("{name}.safetensors"))).unwrap();
+        assert_eq!(PolicyFile::from_bytes(&bytes).unwrap().meta.decision_period, 1, "{name}");
+    }
+}
+
+/// `play` with a decision period asks the policy every k steps only, and
+/// the held actions are what the env steps with.
+#[test]
+fn play_decides_every_period_and_holds_in_between() {
+    use fmaac_core::{ActMode, Action, ObsLayout as Layout};
+    struct Counting(usize);
+    impl Policy for Counting {
+        fn probabilities(&mut self, _obs: &[f32], _layout: &Layout, out: &mut [f32]) {
+            self.0 += 1;
+            out.fill(0.0);
+            // Up at odd decisions, Down at even ones.
+            let a = if self.0 % 2 == 1 { Action::Up } else { Action::Down };
+            for p in out.chunks_exact_mut(Action::COUNT) {
+                p[a as usize] = 1.0;
+            }
+        }
+    }
+    let cfg = EnvConfig { num_agents: 2, episode_len: 23, ..EnvConfig::default() };
+    let (mut env, mut rng) = (Env::new(cfg.clone()).unwrap(), EnvRng::new(1));
+    env.reset(3);
+    let mut policy = Counting(0);
+    fmaac_core::policy::play(&mut env, &mut policy, ActMode::Greedy, &mut rng, 23, 5).unwrap();
+    assert_eq!(policy.0, 5, "decisions at steps 0, 5, 10, 15, 20");
+    assert_eq!(env.steps(), 23);
+    // The same episode stepped by hand with the held actions.
+    let mut by_hand = Env::new(cfg).unwrap();
+    by_hand.reset(3);
+    for t in 0..23 {
+        let a = if (t / 5) % 2 == 0 { Action::Up } else { Action::Down };
+        by_hand.step(&[a, a]).unwrap();
+    }
+    assert_eq!(by_hand.world().uavs[0].position, env.world().uavs[0].position);
+    assert_eq!(by_hand.metrics().returns, env.metrics().returns);
+    assert!(fmaac_core::policy::decides_at(10, 5) && !fmaac_core::policy::decides_at(11, 5));
+    assert!(fmaac_core::policy::decides_at(7, 1) && fmaac_core::policy::decides_at(7, 0));
 }
 
 /// The golden files: written by version 1 of the format and read by every

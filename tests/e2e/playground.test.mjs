@@ -136,7 +136,7 @@ test('the policy index.json marks as default drives the UAVs from the start', as
       null, { timeout: 30_000 });
     assert.equal(await other.inputValue('#policy'), 'file');
     assert.equal(await other.inputValue('#bundled'), 'golden.safetensors');
-    assert.match(await other.textContent('#policy-info'), /^[^:]+: fmaac, \d+ actors/);
+    assert.match(await other.textContent('#policy-info'), /^[^:]+: fmaac, (\d+ actors|1 shared actor)/);
     assert.deepEqual(errors, []);
   } finally {
     await other.close();

@@ -242,7 +242,8 @@ pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<c
         RandomPolicy.act(&before, &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
         let indices: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
         let s = env.step(&actions)?;
-        buffer.push(&before, &indices, s.rewards, s.observations, false);
+        // The paper's MAAC discount; the benchmark times updates, not values.
+        buffer.push(&before, &indices, s.rewards, s.observations, 0.99);
     }
     Ok(buffer)
 }

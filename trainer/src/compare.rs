@@ -3,15 +3,18 @@
 //! - Fig. 9 / Fig. 10: each run's mean episode reward, smoothed by a
 //!   trailing moving average; the runs of one learner (its seeds) averaged,
 //!   with a band: the 95% confidence interval of that mean (Student's t
-//!   over the seeds), one standard deviation, or the range of the seeds.
+//!   over the seeds), one standard deviation, or the range of the seeds;
+//!   the same curves of small cargo, big cargo and collisions per episode.
 //! - Table 7: each run's policy evaluated greedily (the paper: 100 episodes
-//!   x 3000 steps), per learner the mean over its seeds of Score, movement,
-//!   collisions and Score per 1000 m, with the spread across seeds; random
+//!   x 3000 steps), per learner the mean over its seeds of Score, small and
+//!   big cargo, movement, collisions and Score per 1000 m, with the spread
+//!   across seeds; random
 //!   play and the scripted planner on the same episodes as references.
 //! - Fig. 11: box plots of the pooled evaluation episodes.
 //!
-//! Runs are grouped by [`run_label`]: the algorithm, and for F-MAAC a
-//! dissimilarity layer other than the default.
+//! Runs are grouped by [`run_label`]: the algorithm, for F-MAAC a
+//! dissimilarity layer other than the default, and the levers beyond the
+//! paper's protocol.
 
 use std::fmt::Write as _;
 use std::fs;
@@ -124,9 +127,11 @@ impl Run {
 }
 
 /// The learner a run belongs to: `fmaac`, `maac`, `maddpg`, `ddpg`, or
-/// `fmaac (DV paper)` / `fmaac (DV off)` for the ablation.
+/// `fmaac (DV paper)` / `fmaac (DV off)` for the ablation, followed by the
+/// levers beyond the paper that the run used (`k5 n3 team0.5 shared
+/// H1`), so runs of different protocols are never pooled as seeds.
 pub fn run_label(cfg: &TrainConfig) -> String {
-    match (&cfg.hyper, cfg.algo) {
+    let mut label = match (&cfg.hyper, cfg.algo) {
         (Hyper::Maac(h), Algo::Fmaac) if h.dissimilarity != Dissimilarity::PreActivation => {
             let dv = match h.dissimilarity {
                 Dissimilarity::Paper => "paper",
@@ -136,7 +141,22 @@ pub fn run_label(cfg: &TrainConfig) -> String {
             format!("fmaac (DV {dv})")
         }
         (_, algo) => algo.name().to_string(),
+    };
+    let mut lever = |on: bool, tag: String| {
+        if on {
+            label.push(' ');
+            label.push_str(&tag);
+        }
+    };
+    lever(cfg.decision_period > 1, format!("k{}", cfg.decision_period));
+    lever(cfg.n_step > 1, format!("n{}", cfg.n_step));
+    lever(cfg.team_reward > 0.0, format!("team{}", cfg.team_reward));
+    if let Hyper::Maac(h) = &cfg.hyper {
+        lever(h.shared, "shared".into());
+        lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));
     }
+    lever(cfg.guide_envs > 0, format!("guided{}", cfg.guide_envs));
+    label
 }
 
 /// Trailing moving average over `window` values (shorter at the start).
@@ -174,8 +194,13 @@ pub fn t975(df: usize) -> f64 {
 /// Mean and band of the runs' smoothed curves, over the episodes all of
 /// them reached. One run gives a band of zero width.
 pub fn band(label: &str, runs: &[&Run], window: usize, kind: BandKind) -> Band {
+    band_of(label, runs, window, kind, |e| e.mean_episode_reward)
+}
+
+/// [`band`] of any per-episode metric.
+pub fn band_of(label: &str, runs: &[&Run], window: usize, kind: BandKind, metric: fn(&EpisodeRecord) -> f64) -> Band {
     let curves: Vec<Vec<f64>> =
-        runs.iter().map(|r| smooth(&r.log.iter().map(|e| e.mean_episode_reward).collect::<Vec<_>>(), window)).collect();
+        runs.iter().map(|r| smooth(&r.log.iter().map(metric).collect::<Vec<_>>(), window)).collect();
     let len = curves.iter().map(Vec::len).min().unwrap_or(0);
     let n = curves.len();
     let mut b = Band { label: format!("{label} ({n} seed{})", if n == 1 { "" } else { "s" }), ..Band::default() };
@@ -212,6 +237,10 @@ pub struct TableRow {
     pub episodes: u64,
     /// Score: mean over seeds, std across seeds.
     pub score: (f64, f64),
+    /// Small cargo delivered.
+    pub small: (f64, f64),
+    /// Big cargo delivered.
+    pub big: (f64, f64),
     /// Movement (m).
     pub movement: (f64, f64),
     /// Collisions.
@@ -230,6 +259,8 @@ fn row(label: &str, episodes: u64, reports: &[&EvalReport]) -> TableRow {
         runs: reports.len(),
         episodes,
         score: across(|r| r.means.score_mean),
+        small: across(|r| r.means.small_mean),
+        big: across(|r| r.means.big_mean),
         movement: across(|r| r.means.movement_mean),
         collisions: across(|r| r.means.collisions_mean),
         score_per_1000m: across(|r| r.means.score_per_1000m_mean),
@@ -242,18 +273,20 @@ pub fn markdown(rows: &[TableRow], eval_episodes: usize, eval_steps: u32) -> Str
         "Greedy evaluation, {eval_episodes} episodes x {eval_steps} steps per run; mean over runs (seeds) \
          ± standard deviation across them.\n\n"
     );
-    s += "| policy | runs | training episodes | Score | movement (m) | collisions | Score per 1000 m |\n";
-    s += "|---|---:|---:|---:|---:|---:|---:|\n";
+    s += "| policy | runs | training episodes | Score | small | big | movement (m) | collisions | Score per 1000 m |\n";
+    s += "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for r in rows {
         let f = |(m, sd): (f64, f64)| if r.runs > 1 { format!("{m:.2} ± {sd:.2}") } else { format!("{m:.2}") };
         let episodes = if r.episodes == 0 { "-".to_string() } else { r.episodes.to_string() };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.label,
             r.runs,
             episodes,
             f(r.score),
+            f(r.small),
+            f(r.big),
             f(r.movement),
             f(r.collisions),
             f(r.score_per_1000m)
@@ -297,6 +330,18 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
     let curves: Vec<Band> = labels.iter().map(|l| band(l, &group(l), opts.window, opts.band)).collect();
     let title = format!("Mean episode reward (moving average of {} episodes; {})", opts.window, opts.band.describe());
     files.extend(plot::curves(&out.join("rewards"), &title, "mean episode reward", &curves)?);
+    // Score alone hides crashes: the cargo and the collisions, per episode.
+    let metrics: [(&str, &str, fn(&EpisodeRecord) -> f64); 3] = [
+        ("small", "small cargo per episode", |e| e.small as f64),
+        ("big", "big cargo per episode", |e| e.big as f64),
+        ("collisions", "collisions per episode", |e| e.collisions as f64),
+    ];
+    for (stem, y, metric) in metrics {
+        let bands: Vec<Band> =
+            labels.iter().map(|l| band_of(l, &group(l), opts.window, opts.band, metric)).collect();
+        let title = format!("{y} (moving average of {} episodes; {})", opts.window, opts.band.describe());
+        files.extend(plot::curves(&out.join(stem), &title, y, &bands)?);
+    }
 
     let mut table = Vec::new();
     let mut table_markdown = String::new();
@@ -367,19 +412,7 @@ mod tests {
                     episode: k as u64 + 1,
                     env_steps: 0,
                     mean_episode_reward: r,
-                    small: 0,
-                    big: 0,
-                    score: 0.0,
-                    movement: 0.0,
-                    collisions: 0,
-                    updates: 0,
-                    critic_loss: None,
-                    actor_loss: None,
-                    policy_entropy: None,
-                    attention_entropy: None,
-                    dissimilarity_nonzero: None,
-                    wall_seconds: 0.0,
-                    guided: false,
+                    ..EpisodeRecord::default()
                 })
                 .collect()
         };
@@ -407,6 +440,11 @@ mod tests {
         }
         assert_eq!(run_label(&c), "fmaac (DV paper)");
         assert_eq!(run_label(&TrainConfig::paper(Algo::Maddpg)), "maddpg");
+        let mut c = TrainConfig { decision_period: 5, n_step: 3, team_reward: 0.5, ..TrainConfig::paper(Algo::Maac) };
+        if let Hyper::Maac(h) = &mut c.hyper {
+            (h.shared, h.target_entropy) = (true, Some(1.0));
+        }
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 shared H1");
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! the PyTorch MADDPG port the paper's authors used.
 //!
 //! One [`Ddpg::update`]:
-//! 1. critics: `MSE(Q_i(x, a), r_i + gamma Q'_i(x', a'))` with a'_j the
+//! 1. critics: `MSE(Q_i(x, a), r_i + discount Q'_i(x', a'))` (the
+//!    transition's discount: gamma, or gamma^m for an m-step return) with a'_j the
 //!    argmax of target actor j; each critic's gradient norm clipped at 0.5;
 //!    Adam.
 //! 2. actors: `-mean Q_i(x, a)` where agent i's own action is its Gumbel
@@ -170,8 +171,8 @@ impl Learner for Ddpg {
         let next_q = to_vec(self.nets.target_critic.forward(self.critic_input(next_obs, next_actions).inner()));
         let y: Vec<f32> = (0..n * b)
             .map(|k| {
-                let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
-                (r + self.hyper.gamma * next_q[k] as f64 * (1.0 - done)) as f32
+                let (r, discount) = (batch.rewards[k] as f64, batch.discounts[k] as f64);
+                (r + discount * next_q[k] as f64) as f32
             })
             .collect();
         let y = Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device);
@@ -217,6 +218,7 @@ impl Learner for Ddpg {
             attention_entropy: None,
             dissimilarity_nonzero: None,
             critic_grad_norm,
+            ..UpdateStats::default()
         }
     }
 
@@ -261,7 +263,7 @@ mod tests {
             let acts: Vec<u8> = (0..agents).map(|_| rng.below(7) as u8).collect();
             let rewards: Vec<f32> =
                 acts.iter().enumerate().map(|(i, &a)| if a as usize == 2 + i { 1.0 } else { 0.0 }).collect();
-            buffer.push(&obs, &acts, &rewards, &obs, true);
+            buffer.push(&obs, &acts, &rewards, &obs, 0.0);
         }
         let hyper = DdpgHyper { hidden: 32, lr_actor: 0.003, lr_critic: 0.003, ..DdpgHyper::paper() };
         let mut learner = Ddpg::new(hyper, centralised, layout, agents, 1, &Device::flex()).unwrap();
@@ -299,7 +301,7 @@ mod tests {
         for _ in 0..256 {
             let obs: Vec<f32> = (0..3 * d).map(|_| rng.uniform(-1.0, 1.0)).collect();
             let acts: Vec<u8> = (0..3).map(|_| rng.below(7) as u8).collect();
-            buffer.push(&obs, &acts, &[0.5, -1.0, 0.0], &obs, false);
+            buffer.push(&obs, &acts, &[0.5, -1.0, 0.0], &obs, 0.95);
         }
         let mut batch = Batch::default();
         let mut a = Ddpg::new(DdpgHyper::paper(), true, layout, 3, 1, &Device::flex()).unwrap();

@@ -102,6 +102,15 @@ impl LoadedPolicy {
         }
     }
 
+    /// Physics steps per decision: a file's recorded period (as it was
+    /// trained), every step for the planner and random play.
+    pub fn decision_period(&self) -> u32 {
+        match self {
+            Self::Neural(_, file) => file.meta.decision_period,
+            _ => 1,
+        }
+    }
+
     fn build(&self, cfg: &EnvConfig) -> Box<dyn Policy + Send> {
         match self {
             Self::Random => Box::new(RandomPolicy),
@@ -132,12 +141,19 @@ pub struct EpisodeResult {
     pub mean_return: f64,
 }
 
-/// Plays one episode of `cfg.episode_len` steps from `seed`.
-pub fn run_episode(cfg: &EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64) -> Result<EpisodeResult> {
+/// Plays one episode of `cfg.episode_len` physics steps from `seed`, the
+/// policy deciding every `period` steps.
+pub fn run_episode(
+    cfg: &EnvConfig,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    seed: u64,
+    period: u32,
+) -> Result<EpisodeResult> {
     let mut env = Env::new(cfg.clone())?;
     env.reset(seed);
     let mut rng = EnvRng::new(seed ^ 0x9E37_79B9_7F4A_7C15);
-    fmaac_core::policy::play(&mut env, policy, mode, &mut rng, cfg.episode_len)?;
+    fmaac_core::policy::play(&mut env, policy, mode, &mut rng, cfg.episode_len, period)?;
     let m = env.metrics();
     Ok(EpisodeResult {
         seed,
@@ -212,7 +228,7 @@ pub fn evaluate(
         .into_par_iter()
         .map(|i| {
             let mut policy = spec.build(cfg);
-            let r = run_episode(cfg, policy.as_mut(), mode, seed.wrapping_add(i));
+            let r = run_episode(cfg, policy.as_mut(), mode, seed.wrapping_add(i), spec.decision_period());
             bar.inc(1);
             r
         })
@@ -282,6 +298,29 @@ impl EvalReport {
         }
         s
     }
+}
+
+/// Several policies' means on the same episodes, one row each: Score with
+/// its standard deviation, small and big cargo, collisions, movement and
+/// Score per 1000 m.
+pub fn side_by_side(reports: &[(String, EvalReport)]) -> String {
+    let mut s = format!(
+        "{:<24}{:>16}{:>8}{:>8}{:>12}{:>12}{:>10}\n",
+        "policy", "Score", "small", "big", "collisions", "movement", "/1000 m"
+    );
+    for (label, r) in reports {
+        let m = &r.summary;
+        s += &format!(
+            "{label:<24}{:>16}{:>8.2}{:>8.2}{:>12.1}{:>12.0}{:>10.2}\n",
+            format!("{:.2} +- {:.2}", m.score.mean, m.score.std),
+            m.small.mean,
+            m.big.mean,
+            m.collisions.mean,
+            m.movement.mean,
+            m.score_per_1000m.mean
+        );
+    }
+    s
 }
 
 #[cfg(test)]

@@ -49,11 +49,13 @@ pub fn policy_file(
         arch,
         layout: ObsLayout::new(env.resolved_radar_slots()),
         obs_scaling: env.obs_scaling,
-        agents_trained: env.num_agents,
+        // One per UAV, or one shared by all.
+        agents_trained: actors.len(),
         env,
         seed,
         episodes,
         eval: None,
+        decision_period: 1,
     };
     Ok(PolicyFile::new(meta, actors)?)
 }

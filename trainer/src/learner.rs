@@ -31,6 +31,19 @@ pub trait Learner {
     /// (and so their targets) where they are: their optimiser steps with a
     /// zero learning rate, so its moments are ready when the hold ends.
     fn hold_actors(&mut self, hold: bool);
+    /// The critic's value of every action of every agent, `[agents, batch,
+    /// 7]` agent-major, for joint observations and actions given
+    /// agent-major (`[agents, batch, obs]`, `[agents, batch]`), with the
+    /// others' actions as given: what `trainer diagnose` compares with
+    /// Monte-Carlo returns. Learners whose critic values only the joint
+    /// action (MADDPG, DDPG) say so.
+    fn critic_values(&self, _obs: &[f32], _actions: &[u8], _batch: usize) -> Result<Vec<f32>> {
+        Err(anyhow!("only the attention critics (MAAC, F-MAAC) value every action of an agent"))
+    }
+    /// The entropy weight alpha of a soft learner (fixed or learned).
+    fn entropy_weight(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// What one update measured, for the training log.
@@ -49,6 +62,18 @@ pub struct UpdateStats {
     pub dissimilarity_nonzero: Option<f64>,
     /// The critic's gradient norm before clipping.
     pub critic_grad_norm: f64,
+    /// The entropy weight used (MAAC: `1 / reward_scale`, or learned).
+    #[serde(default)]
+    pub alpha: Option<f64>,
+    /// Mean critic value of the batch's taken actions, Q(o, a).
+    #[serde(default)]
+    pub q_mean: Option<f64>,
+    /// Mean of the critic's targets y.
+    #[serde(default)]
+    pub target_mean: Option<f64>,
+    /// Standard deviation of the actors' advantages over the batch.
+    #[serde(default)]
+    pub advantage_std: Option<f64>,
 }
 
 /// Everything a checkpoint holds of a learner: named parameter sets and
@@ -141,15 +166,25 @@ impl<C: Module> ActorCritic<C> {
 
     /// A snapshot of every network and optimiser.
     pub fn state(&self) -> Result<LearnerState> {
-        LearnerState::new(
-            vec![
-                ("actors", snapshot::save(&self.actors)),
-                ("critic", snapshot::save(&self.critic)),
-                ("target_actors", snapshot::save(&self.target_actors)),
-                ("target_critic", snapshot::save(&self.target_critic)),
-            ],
-            &[("actors", &self.actor_optim), ("critic", &self.critic_optim)],
-        )
+        self.state_with(vec![], &[])
+    }
+
+    /// A snapshot of every network and optimiser, and of a learner's own
+    /// extra ones (named apart from `actors`, `critic` and their targets).
+    pub fn state_with(
+        &self,
+        mut modules: Vec<(&str, Vec<SavedParam>)>,
+        optimizers: &[(&str, &ModuleOptimizer)],
+    ) -> Result<LearnerState> {
+        modules.extend([
+            ("actors", snapshot::save(&self.actors)),
+            ("critic", snapshot::save(&self.critic)),
+            ("target_actors", snapshot::save(&self.target_actors)),
+            ("target_critic", snapshot::save(&self.target_critic)),
+        ]);
+        let mut optims = vec![("actors", &self.actor_optim), ("critic", &self.critic_optim)];
+        optims.extend_from_slice(optimizers);
+        LearnerState::new(modules, &optims)
     }
 
     /// Puts a snapshot back; on error nothing changes.

@@ -8,6 +8,7 @@
 pub mod bench;
 pub mod compare;
 pub mod ddpg;
+pub mod diagnose;
 pub mod env_args;
 pub mod eval;
 pub mod experiment;

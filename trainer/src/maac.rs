@@ -10,19 +10,26 @@
 //!    `b_i = sum_a pi_i(a) Q_i(o, a)` from the updated critic, `loss_i =
 //!    mean(log pi_i(a_i) stopgrad(alpha log pi_i(a_i) - A_i))` + 1e-3
 //!    mean(logits^2); each actor's norm clipped at 0.5, Adam.
-//! 3. soft target updates of the critic and every actor.
+//! 3. with a target entropy, a step of the learned temperature alpha
+//!    ([`Temperature`]); then soft target updates of the critic and every
+//!    actor.
+//!
+//! With parameter sharing one actor drives every agent and the critic's
+//! per-agent layers are one layer applied to every agent
+//! ([`crate::nets::agent_linear::AgentLinear`] of one agent).
 //!
 //! Episodes end by their time limit only, which is not a terminal state,
 //! so targets always bootstrap (the reference's particle tasks have no
-//! terminal states either); the batch's done flags are honoured all the
-//! same.
+//! terminal states either). Each transition carries the discount of its
+//! bootstrap (gamma, gamma^m for an m-step return, 0 at a terminal state),
+//! so `y_i = r_i + discount Q'_i(o', a') - alpha log pi'_i(a'_i)`.
 //!
 //! All sampling uses the caller's [`EnvRng`], so an update is a pure
 //! function of the learner's state, the batch and that stream.
 
 use anyhow::{Result, bail};
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, decay::WeightDecayConfig};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, decay::WeightDecayConfig};
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::nn::ActorArch;
@@ -33,6 +40,8 @@ use crate::nets::actor::ActorBank;
 use crate::nets::advantage::advantage;
 use crate::nets::critic::{AttentionCritic, CriticShape, Dissimilarity, attention_regulariser};
 use crate::nets::dissimilarity::nonzero_fraction;
+use crate::nets::snapshot;
+use crate::nets::temperature::Temperature;
 use crate::nets::{agent_major, grads, one_hot, to_vec};
 use crate::replay::Batch;
 
@@ -68,6 +77,18 @@ pub struct MaacHyper {
     pub critic_clip_per_agent: f64,
     /// Each actor's gradient norm limit (0.5).
     pub actor_clip: f64,
+    /// Parameter sharing across the homogeneous UAVs: one actor drives
+    /// every UAV (its policy file holds one actor, for any team size) and
+    /// the critic's per-agent parts are shared too (off: the paper's one
+    /// network per agent).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub shared: bool,
+    /// Learn the entropy weight alpha toward this mean policy entropy
+    /// (nats), as discrete soft actor-critic does, starting from
+    /// `1 / reward_scale` (none: the paper's fixed `alpha = 1 /
+    /// reward_scale`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_entropy: Option<f64>,
 }
 
 impl MaacHyper {
@@ -88,6 +109,8 @@ impl MaacHyper {
             logit_reg: 0.001,
             critic_clip_per_agent: 10.0,
             actor_clip: 0.5,
+            shared: false,
+            target_entropy: None,
         }
     }
 
@@ -118,6 +141,12 @@ impl MaacHyper {
                 bail!("{name} must be positive, got {v}");
             }
         }
+        if let Some(h) = self.target_entropy {
+            let most = (Action::COUNT as f64).ln();
+            if !(h.is_finite() && (0.0..most).contains(&h)) {
+                bail!("target_entropy must be in [0, ln 7 = {most:.3}) nats, got {h}");
+            }
+        }
         for (name, v) in [
             ("critic_weight_decay", self.critic_weight_decay),
             ("attention_reg", self.attention_reg),
@@ -138,7 +167,12 @@ pub struct Maac {
     obs_dim: usize,
     device: Device,
     nets: ActorCritic<AttentionCritic>,
+    /// The learned entropy weight and its Adam, with `target_entropy`.
+    temperature: Option<(Temperature, ModuleOptimizer)>,
 }
+
+/// The checkpoint name of the learned temperature and its optimiser.
+const TEMPERATURE: &str = "temperature";
 
 /// Samples one action per row of log-probabilities (with core's
 /// [`fmaac_core::policy::choose`], as the rollouts do); returns the actions
@@ -167,13 +201,14 @@ impl Maac {
         }
         let device = device.clone().autodiff();
         device.seed(seed);
-        let actors = ActorBank::init(hyper.actor.clone(), layout, agents, &device);
+        let actors = ActorBank::init(hyper.actor.clone(), layout, if hyper.shared { 1 } else { agents }, &device);
         let shape = CriticShape {
             agents,
             obs_dim: layout.len(),
             hidden: hyper.hidden,
             heads: hyper.heads,
             dissimilarity: hyper.dissimilarity,
+            shared: hyper.shared,
         };
         let critic = AttentionCritic::init(shape, &device);
         let critic_optim = AdamConfig::new()
@@ -183,12 +218,16 @@ impl Maac {
             )
             .init();
         let actor_optim = AdamConfig::new().with_epsilon(1e-8).init();
+        let temperature = hyper
+            .target_entropy
+            .map(|_| (Temperature::new(1.0 / hyper.reward_scale, &device), AdamConfig::new().with_epsilon(1e-8).init()));
         Ok(Self {
             obs_dim: layout.len(),
             hyper,
             agents,
             device,
             nets: ActorCritic::new(actors, critic, actor_optim, critic_optim),
+            temperature,
         })
     }
 
@@ -209,11 +248,23 @@ impl Learner for Maac {
     }
 
     fn state(&self) -> Result<LearnerState> {
-        self.nets.state()
+        match &self.temperature {
+            Some((t, optim)) => self.nets.state_with(vec![(TEMPERATURE, snapshot::save(t))], &[(TEMPERATURE, optim)]),
+            None => self.nets.state(),
+        }
     }
 
     fn restore(&mut self, state: &LearnerState) -> Result<()> {
-        self.nets.restore(state)
+        let temperature = match &self.temperature {
+            Some((t, optim)) => Some((
+                snapshot::load(t.clone(), state.module(TEMPERATURE)?)?,
+                state.optimizer(optim, TEMPERATURE)?,
+            )),
+            None => None,
+        };
+        self.nets.restore(state)?;
+        self.temperature = temperature;
+        Ok(())
     }
 
     fn load_actors(&mut self, actors: &[fmaac_core::nn::Actor]) -> Result<()> {
@@ -224,10 +275,30 @@ impl Learner for Maac {
         self.nets.hold_actors = hold;
     }
 
+    fn critic_values(&self, obs: &[f32], actions: &[u8], batch: usize) -> Result<Vec<f32>> {
+        let (n, d) = (self.agents, self.obs_dim);
+        if obs.len() != n * batch * d || actions.len() != n * batch {
+            bail!("critic_values: {} observations and {} actions for {n} agents x {batch}", obs.len(), actions.len());
+        }
+        let plain = self.device.clone().inner();
+        let out = self.nets.critic.valid().forward(agent_major(obs, n, batch, d, &plain), one_hot(actions, n, &plain));
+        Ok(to_vec(out.q))
+    }
+
+    fn entropy_weight(&self) -> Option<f64> {
+        Some(match &self.temperature {
+            Some((t, _)) => t.alpha(),
+            None => 1.0 / self.hyper.reward_scale,
+        })
+    }
+
     /// One update on `batch` (see the module docs).
     fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
         let (n, b, d) = (self.agents, batch.size, self.obs_dim);
-        let alpha = 1.0 / self.hyper.reward_scale;
+        let alpha = match &self.temperature {
+            Some((t, _)) => t.alpha(),
+            None => 1.0 / self.hyper.reward_scale,
+        };
         let plain = self.device.clone().inner();
         let obs = agent_major(&batch.obs, n, b, d, &plain);
         let next_obs = agent_major(&batch.next_obs, n, b, d, &plain);
@@ -245,16 +316,20 @@ impl Learner for Maac {
                 to_vec((self.nets.target_critic.forward(next_obs, next_actions.clone()).q * next_actions).sum_dim(2));
             let y: Vec<f32> = (0..n * b)
                 .map(|k| {
-                    let (r, done) = (batch.rewards[k] as f64, batch.dones[k] as f64);
-                    (r + self.hyper.gamma * next_q[k] as f64 * (1.0 - done) - alpha * next_log_pi[k] as f64) as f32
+                    let (r, discount) = (batch.rewards[k] as f64, batch.discounts[k] as f64);
+                    (r + discount * next_q[k] as f64 - alpha * next_log_pi[k] as f64) as f32
                 })
                 .collect();
-            Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device)
+            let mean = y.iter().map(|&v| v as f64).sum::<f64>() / y.len().max(1) as f64;
+            (Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device), mean)
         };
-        let (y, out) = rayon::join(targets, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone()));
+        let ((y, target_mean), out) =
+            rayon::join(targets, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone()));
 
         // Critic step: sum over agents of each agent's MSE.
-        let mse = ((out.q * taken).sum_dim(2) - y).square().sum().div_scalar(b as f64);
+        let q_taken = (out.q * taken).sum_dim(2);
+        let q_mean = to_vec(q_taken.clone().inner().mean())[0] as f64;
+        let mse = (q_taken - y).square().sum().div_scalar(b as f64);
         let loss = mse + attention_regulariser(out.logits, b).mul_scalar(self.hyper.attention_reg);
         let critic_loss = to_vec(loss.clone())[0] as f64;
         let critic_step = || {
@@ -288,6 +363,7 @@ impl Learner for Maac {
         let probs = lp_plain.clone().exp();
         let entropy = -to_vec((probs.clone() * lp_plain.clone()).sum_dim(2).mean())[0] as f64;
         let adv = advantage(judged.q.clone(), probs, sampled.clone());
+        let advantage_std = std_dev(&to_vec(adv.clone()));
         let weight = (lp_plain * sampled.clone()).sum_dim(2).mul_scalar(alpha) - adv;
         let chosen = (log_pi * sampled.autodiff()).sum_dim(2);
         // Per agent: mean over the batch of each term, summed over agents.
@@ -296,10 +372,16 @@ impl Learner for Maac {
         let actor_total = policy_term + logit_term;
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
         let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
-        grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.actor_clip);
+        grads::clip_per_agent(&mut g, &self.nets.actors, self.nets.actors.agents(), self.hyper.actor_clip);
         let lr = self.nets.actor_lr(self.hyper.lr_actor);
         let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
         self.nets.actors = self.nets.actor_optim.step(lr, actors, g);
+
+        // The temperature follows the policies' entropy toward its target.
+        if let (Some((t, optim)), Some(target)) = (&mut self.temperature, self.hyper.target_entropy) {
+            let g = GradientsParams::from_grads(t.loss(entropy, target).backward(), t);
+            *t = optim.step(self.hyper.lr_actor, t.clone(), g);
+        }
 
         // Targets follow.
         self.nets.soft_update_targets(self.hyper.tau);
@@ -311,8 +393,19 @@ impl Learner for Maac {
             attention_entropy: Some(attention_entropy(&judged.weights)),
             dissimilarity_nonzero: judged.dissimilarity.map(|w| nonzero_fraction(w) as f64),
             critic_grad_norm,
+            alpha: Some(alpha),
+            q_mean: Some(q_mean),
+            target_mean: Some(target_mean),
+            advantage_std: Some(advantage_std),
         }
     }
+}
+
+/// The population standard deviation of `v`.
+fn std_dev(v: &[f32]) -> f64 {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().map(|&x| x as f64).sum::<f64>() / n;
+    (v.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / n).sqrt()
 }
 
 /// Mean entropy of the attention rows, over heads, samples and agents.
@@ -401,7 +494,7 @@ mod tests {
             let acts: Vec<u8> = (0..agents).map(|_| rng.below(7) as u8).collect();
             let rewards: Vec<f32> =
                 acts.iter().enumerate().map(|(i, &a)| if a as usize == 2 + i { 1.0 } else { 0.0 }).collect();
-            buffer.push(&obs, &acts, &rewards, &obs, true);
+            buffer.push(&obs, &acts, &rewards, &obs, 0.0);
         }
         let hyper = MaacHyper { hidden: 32, heads: 2, tau: 0.05, ..MaacHyper::fmaac() };
         let mut learner = Maac::new(hyper, layout, agents, 1, &Device::flex()).unwrap();
@@ -463,7 +556,7 @@ mod tests {
                 }
             }
             let indices: Vec<u8> = acts.iter().map(|&a| a as u8).collect();
-            buffer.push(&obs, &indices, &rewards, &observe(&pos), false);
+            buffer.push(&obs, &indices, &rewards, &observe(&pos), 0.9);
             if step % 25 == 0 && buffer.len() >= 64 {
                 for _ in 0..2 {
                     buffer.sample(64, false, &mut rng, &mut batch);

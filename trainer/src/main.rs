@@ -4,7 +4,8 @@
 //! policies and summarises their episodes; `compare` puts runs side by
 //! side; `experiment` runs one of the paper's experiments; `bench`
 //! measures throughput; `imitate` distils the scripted planner into actors;
-//! `inspect` and `policy-init` handle policy files.
+//! `diagnose` checks a run's critic against Monte-Carlo returns; `inspect`
+//! and `policy-init` handle policy files.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -68,6 +69,28 @@ enum Command {
     Inspect {
         /// The policy file.
         policy: std::path::PathBuf,
+    },
+    /// Compare a run's critic with Monte-Carlo returns of its current
+    /// actors on the same states (MAAC, F-MAAC): bias, error, correlation.
+    Diagnose {
+        /// The run folder (config.json, checkpoint.safetensors,
+        /// metrics.jsonl).
+        run: std::path::PathBuf,
+        /// Episodes played to find states.
+        #[arg(long, default_value_t = 4)]
+        episodes: usize,
+        /// States per episode.
+        #[arg(long, default_value_t = 8)]
+        states: usize,
+        /// Monte-Carlo rollouts per state.
+        #[arg(long, default_value_t = 8)]
+        rollouts: usize,
+        /// Seed of the episodes and rollouts.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print the report, every sample included, as JSON.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -173,10 +196,38 @@ struct TrainArgs {
     /// [default: 0].
     #[arg(long)]
     actor_warmup: Option<u64>,
+    /// Physics steps per decision: the actors act every K steps and hold
+    /// the action; a transition sums the held rewards, --steps-per-update
+    /// counts decisions and --gamma discounts per decision. Recorded in
+    /// the policy file [default: 1, the paper's].
+    #[arg(long, value_name = "K")]
+    decision_period: Option<u32>,
+    /// Decisions per target (n-step returns) [default: 1].
+    #[arg(long, value_name = "N")]
+    n_step: Option<usize>,
+    /// Team reward mixing: each UAV learns from (1 - W) r_i + W mean_j r_j
+    /// [default: 0, individual rewards].
+    #[arg(long, value_name = "W")]
+    team_reward: Option<f64>,
+    /// Parameter sharing (MAAC, F-MAAC): one actor for every UAV (its
+    /// policy file drives any team size) and the critic's per-agent parts
+    /// shared.
+    #[arg(long)]
+    share: bool,
+    /// Learn the entropy weight alpha toward this mean policy entropy in
+    /// nats (MAAC, F-MAAC; ln 7 = 1.95 is uniform) [default: fixed alpha
+    /// = 1 / reward scale].
+    #[arg(long, value_name = "NATS")]
+    target_entropy: Option<f64>,
     /// Where the networks train: `cpu` (burn's flex backend) or `wgpu`
     /// (a GPU, in a build with `--features wgpu`).
     #[arg(long, default_value = "cpu")]
     device: String,
+    /// When the run ends: evaluate its policy with the paper's protocol on
+    /// this many 3000-step episodes beside the planner and random play,
+    /// and store the result in the policy file (0: skip) [one run only].
+    #[arg(long, default_value_t = 100)]
+    final_eval: usize,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -223,12 +274,18 @@ impl TrainArgs {
                 set!(reward_scale <- reward_scale in h);
                 set!(hidden <- hidden in h);
                 set!(heads <- heads in h);
+                h.shared |= self.share;
+                if self.target_entropy.is_some() {
+                    h.target_entropy = self.target_entropy;
+                }
             }
             Hyper::Ddpg(h) => {
                 let maac_only = [
                     ("--dissimilarity", self.dissimilarity.is_some()),
                     ("--reward-scale", self.reward_scale.is_some()),
                     ("--heads", self.heads.is_some()),
+                    ("--share", self.share),
+                    ("--target-entropy", self.target_entropy.is_some()),
                 ];
                 if let Some((flag, _)) = maac_only.iter().find(|f| f.1) {
                     anyhow::bail!("{flag} is a MAAC / F-MAAC setting; {} has none", self.algo.name());
@@ -245,6 +302,9 @@ impl TrainArgs {
         set!(guide_envs <- guide_envs);
         c.guide_episodes = self.guide_episodes;
         set!(actor_warmup <- actor_warmup);
+        set!(decision_period <- decision_period);
+        set!(n_step <- n_step);
+        set!(team_reward <- team_reward);
         c.validate()?;
         Ok(c)
     }
@@ -288,6 +348,33 @@ struct ImitateArgs {
     quiet: bool,
     #[command(flatten)]
     env: EnvArgs,
+}
+
+/// The paper's evaluation of a finished run's policy (greedy, 3000 steps,
+/// seeds 0..episodes) beside the planner and random play on the same
+/// episodes, stored in the policy file and printed with how to watch it.
+fn final_eval(policy: &std::path::Path, env: fmaac_core::EnvConfig, episodes: usize, quiet: bool) -> Result<()> {
+    let base = fmaac_core::EnvConfig { episode_len: 3000, ..env };
+    let mut reports = Vec::new();
+    for spec in [eval::PolicySpec::File(policy.to_path_buf()), eval::PolicySpec::Heuristic, eval::PolicySpec::Random] {
+        let loaded = spec.load()?;
+        let cfg = loaded.adapt(base.clone())?;
+        reports.push((spec.label(), eval::evaluate(&cfg, &loaded, ActMode::Greedy, episodes, 0, quiet)?));
+    }
+    let mut file = io::read_policy(policy)?;
+    file.meta.eval = Some(reports[0].1.means.clone());
+    io::write_policy(policy, &file)?;
+    println!(
+        "\nevaluation: {episodes} episodes x 3000 steps, greedy, seeds 0..{episodes}, {} UAVs\n{}",
+        base.num_agents,
+        eval::side_by_side(&reports)
+    );
+    println!(
+        "watch it in the playground: scripts/build-web && scripts/serve-web, open http://localhost:8000/ and \
+         load {} under \"Policy file\"",
+        policy.display()
+    );
+    Ok(())
 }
 
 /// The burn device of a `--device` name.
@@ -537,6 +624,7 @@ fn main() -> Result<()> {
             }
             let opts = RunOptions::new(a.resume, !a.quiet, device);
             let out = a.out.clone().unwrap_or_else(|| format!("runs/{}-s{}", cfg.algo.name(), cfg.seed).into());
+            let env = cfg.env.clone();
             let summary = train::train(&out, cfg, a.episodes, &opts)?;
             eprintln!(
                 "trained {} episodes ({} env steps, {} updates) in {:.0} s; {:.0} env steps/s this session; recent mean episode reward {:.3}\npolicy: {}",
@@ -548,6 +636,9 @@ fn main() -> Result<()> {
                 summary.recent_mean_reward,
                 summary.policy.display()
             );
+            if a.final_eval > 0 {
+                final_eval(&summary.policy, env, a.final_eval, a.quiet)?;
+            }
         }
         Command::Eval(a) => {
             let mode = if a.sample { ActMode::Sample } else { ActMode::Greedy };
@@ -696,6 +787,21 @@ fn main() -> Result<()> {
         Command::Inspect { policy } => {
             let file = io::read_policy(&policy)?;
             println!("{}", serde_json::to_string_pretty(&file.meta)?);
+        }
+        Command::Diagnose { run, episodes, states, rollouts, seed, json } => {
+            let opts = fmaac_trainer::diagnose::DiagnoseOptions { episodes, states_per_episode: states, rollouts, seed };
+            let r = fmaac_trainer::fpenv::with_flushed_denormals(|| {
+                fmaac_trainer::diagnose::diagnose(&run, &opts, &burn::tensor::Device::flex())
+            })?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!("critic of {} after {} episodes, on {} (state, UAV) samples", run.display(), r.episodes_trained, r.samples.len());
+                println!("  returns over {} decisions, alpha {:.4}, reward normaliser mean {:.3} std {:.3}", r.horizon, r.alpha, r.reward_mean, r.reward_std);
+                println!("  mean Q {:.3}   mean Monte-Carlo return {:.3}   bias (Q - MC) {:+.3}", r.mean_q, r.mean_mc, r.bias);
+                println!("  RMSE {:.3}   correlation {:.3}   spread of the returns {:.3}", r.rmse, r.correlation, r.mc_spread);
+                println!("  noise of a return estimate (mean s.e.) {:.3}   spread of Q over a UAV's 7 actions {:.3}", r.mean_mc_se, r.mean_q_spread);
+            }
         }
     }
     Ok(())

@@ -2,7 +2,7 @@
 //! DDPG): joint transitions of all agents, sampled with replacement.
 //!
 //! One transition holds every agent's observation, action, reward, next
-//! observation and done flag, in flat arrays (agent-major within a
+//! observation and the discount of its bootstrap, in flat arrays (agent-major within a
 //! transition) so a minibatch gathers into contiguous rows for the
 //! networks. Storage grows on demand up to `capacity` (the reference's 1e6),
 //! then the oldest transitions are overwritten.
@@ -28,8 +28,10 @@ pub struct Batch {
     pub rewards: Vec<f32>,
     /// `agents * size * obs_dim` next observations.
     pub next_obs: Vec<f32>,
-    /// `agents * size` done flags (1.0 at a terminal step).
-    pub dones: Vec<f32>,
+    /// `agents * size` discounts of the next observation's value in the
+    /// target, `y = r + discount * V(next)`: gamma for a one-step
+    /// transition, gamma^m for an m-step one, 0 at a terminal state.
+    pub discounts: Vec<f32>,
 }
 
 /// Fixed-capacity ring of joint transitions.
@@ -44,7 +46,7 @@ pub struct ReplayBuffer {
     next_obs: Vec<f32>,
     actions: Vec<u8>,
     rewards: Vec<f32>,
-    dones: Vec<f32>,
+    discounts: Vec<f32>,
     /// Per agent: sum and sum of squares of the stored rewards.
     reward_sums: Vec<(f64, f64)>,
 }
@@ -63,7 +65,7 @@ impl ReplayBuffer {
             next_obs: Vec::new(),
             actions: Vec::new(),
             rewards: Vec::new(),
-            dones: Vec::new(),
+            discounts: Vec::new(),
             reward_sums: vec![(0.0, 0.0); agents],
         }
     }
@@ -79,17 +81,18 @@ impl ReplayBuffer {
     }
 
     /// Stores one joint transition; slices hold all agents, agent-major
-    /// (`agents * obs_dim` observations, `agents` of the rest).
-    pub fn push(&mut self, obs: &[f32], actions: &[u8], rewards: &[f32], next_obs: &[f32], done: bool) {
+    /// (`agents * obs_dim` observations, `agents` of the rest). `discount`
+    /// is what the target multiplies the next observation's value by (see
+    /// [`Batch::discounts`]).
+    pub fn push(&mut self, obs: &[f32], actions: &[u8], rewards: &[f32], next_obs: &[f32], discount: f32) {
         let (n, d) = (self.agents, self.obs_dim);
         debug_assert_eq!((obs.len(), actions.len(), rewards.len(), next_obs.len()), (n * d, n, n, n * d));
-        let done = if done { 1.0 } else { 0.0 };
         if self.len < self.capacity && self.next == self.len {
             self.obs.extend_from_slice(&obs[..n * d]);
             self.next_obs.extend_from_slice(&next_obs[..n * d]);
             self.actions.extend_from_slice(&actions[..n]);
             self.rewards.extend_from_slice(&rewards[..n]);
-            self.dones.extend(std::iter::repeat_n(done, n));
+            self.discounts.extend(std::iter::repeat_n(discount, n));
             self.len += 1;
         } else {
             let i = self.next;
@@ -102,7 +105,7 @@ impl ReplayBuffer {
             self.next_obs[i * n * d..(i + 1) * n * d].copy_from_slice(&next_obs[..n * d]);
             self.actions[i * n..(i + 1) * n].copy_from_slice(&actions[..n]);
             self.rewards[i * n..(i + 1) * n].copy_from_slice(&rewards[..n]);
-            self.dones[i * n..(i + 1) * n].fill(done);
+            self.discounts[i * n..(i + 1) * n].fill(discount);
         }
         for (a, sums) in self.reward_sums.iter_mut().enumerate() {
             let r = rewards[a] as f64;
@@ -131,7 +134,7 @@ impl ReplayBuffer {
         out.next_obs.resize(n * size * d, 0.0);
         out.actions.resize(n * size, 0);
         out.rewards.resize(n * size, 0.0);
-        out.dones.resize(n * size, 0.0);
+        out.discounts.resize(n * size, 0.0);
         if self.len == 0 {
             return;
         }
@@ -145,7 +148,7 @@ impl ReplayBuffer {
                 let r = self.rewards[i * n + a];
                 out.rewards[a * size + b] = if normalise && std > 0.0 { ((r as f64 - mean) / std) as f32 } else { r };
                 out.actions[a * size + b] = self.actions[i * n + a];
-                out.dones[a * size + b] = self.dones[i * n + a];
+                out.discounts[a * size + b] = self.discounts[i * n + a];
             }
         }
     }
@@ -160,7 +163,7 @@ mod tests {
     fn push(buf: &mut ReplayBuffer, t: usize) {
         let obs: Vec<f32> = (0..6).map(|k| (t * 100 + k) as f32).collect();
         let next: Vec<f32> = obs.iter().map(|x| x + 0.5).collect();
-        buf.push(&obs, &[t as u8 % 7, (t as u8 + 1) % 7], &[t as f32, t as f32 + 10.0], &next, t % 4 == 3);
+        buf.push(&obs, &[t as u8 % 7, (t as u8 + 1) % 7], &[t as f32, t as f32 + 10.0], &next, if t % 4 == 3 { 0.0 } else { 0.9 });
     }
 
     #[test]
@@ -177,7 +180,7 @@ mod tests {
             assert_eq!(batch.next_obs[b * 3 + 2], (t * 100 + 2) as f32 + 0.5);
             assert_eq!((batch.rewards[b], batch.rewards[64 + b]), (t as f32, t as f32 + 10.0));
             assert_eq!(batch.actions[64 + b], (t as u8 + 1) % 7);
-            assert_eq!(batch.dones[b], if t % 4 == 3 { 1.0 } else { 0.0 });
+            assert_eq!(batch.discounts[b], if t % 4 == 3 { 0.0 } else { 0.9 });
         }
     }
 
@@ -227,8 +230,8 @@ mod tests {
         }
         // A constant reward has no spread: left as it is.
         let mut flat = ReplayBuffer::new(1, 1, 10);
-        flat.push(&[0.0], &[0], &[3.0], &[0.0], false);
-        flat.push(&[0.0], &[0], &[3.0], &[0.0], false);
+        flat.push(&[0.0], &[0], &[3.0], &[0.0], 0.9);
+        flat.push(&[0.0], &[0], &[3.0], &[0.0], 0.9);
         flat.sample(4, true, &mut EnvRng::new(5), &mut batch);
         assert!(batch.rewards.iter().all(|&r| r == 3.0));
     }

@@ -18,9 +18,10 @@ struct Entry {
     default: bool,
 }
 
-/// Score of two 1000-step greedy episodes of the default environment.
-fn score(cfg: &EnvConfig, policy: &mut dyn fmaac_core::Policy) -> f64 {
-    (0..2).map(|s| eval::run_episode(cfg, policy, ActMode::Greedy, 500 + s).unwrap().score).sum()
+/// Score of two 1000-step greedy episodes of the default environment, the
+/// policy deciding every `period` steps.
+fn score(cfg: &EnvConfig, policy: &mut dyn fmaac_core::Policy, period: u32) -> f64 {
+    (0..2).map(|s| eval::run_episode(cfg, policy, ActMode::Greedy, 500 + s, period).unwrap().score).sum()
 }
 
 #[test]
@@ -31,14 +32,14 @@ fn bundled_policies_load_and_deliver() {
     let defaults: Vec<&Entry> = index.iter().filter(|e| e.default).collect();
     assert_eq!(defaults.len(), 1, "exactly one default");
     let cfg = EnvConfig { episode_len: 1000, ..EnvConfig::default() };
-    assert_eq!(score(&cfg, &mut RandomPolicy), 0.0);
+    assert_eq!(score(&cfg, &mut RandomPolicy, 1), 0.0);
     for e in &index {
         let file = io::read_policy(&dir.join(&e.file)).unwrap();
         if e.default {
             assert_eq!(file.meta.algorithm, "fmaac", "{}", e.label);
         }
         let cfg = file.adapt_env(cfg.clone());
-        let s = score(&cfg, &mut NeuralPolicy::new(file.actors));
+        let s = score(&cfg, &mut NeuralPolicy::new(file.actors), file.meta.decision_period);
         assert!(s >= 5.0, "{} scored {s} in two episodes", e.label);
     }
 }

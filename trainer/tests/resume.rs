@@ -167,6 +167,8 @@ fn a_run_killed_at_any_moment_resumes() {
             "2",
             "--checkpoint-every",
             "1",
+            "--final-eval",
+            "2",
             "--quiet",
             "--out",
         ]
@@ -209,8 +211,16 @@ fn a_run_killed_at_any_moment_resumes() {
     let good = std::fs::read(&ckpt).unwrap();
     std::fs::write(&torn, &good[..good.len() / 2]).unwrap();
     let before = Checkpoint::load(&ckpt).unwrap().progress.episodes;
-    let status = Command::new(bin).args(args(true, before + 2)).stdout(Stdio::null()).status().unwrap();
-    assert!(status.success());
+    let out = Command::new(bin).args(args(true, before + 2)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The finished run is evaluated beside the planner and random play,
+    // and the result is stored in its policy file.
+    let text = String::from_utf8_lossy(&out.stdout);
+    for label in ["heuristic", "random", "kill", "watch it in the playground"] {
+        assert!(text.contains(label), "{label} missing from:\n{text}");
+    }
+    let policy = fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
+    assert_eq!(policy.meta.eval.map(|e| (e.episodes, e.steps)), Some((2, 3000)));
     let after = Checkpoint::load(&ckpt).unwrap().progress.episodes;
     assert_eq!(after, before + 2);
     assert!(!torn.exists(), "the torn temporary file is cleaned up");

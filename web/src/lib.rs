@@ -81,6 +81,9 @@ pub struct Playground {
     driver_name: String,
     file: Option<PolicyFile>,
     mode: ActMode,
+    /// Physics steps per decision: the policy file's, 1 for the planner
+    /// and random play.
+    period: u32,
     rng: EnvRng,
     seed: u32,
     episode: u32,
@@ -122,6 +125,7 @@ impl Playground {
             env,
             file: None,
             mode: ActMode::Greedy,
+            period: 1,
             rng: EnvRng::new(seed as u64),
             seed,
             episode: 0,
@@ -164,6 +168,7 @@ impl Playground {
             "obs_scaling": file.meta.obs_scaling,
             "episodes": file.meta.episodes,
             "seed": file.meta.seed,
+            "decision_period": file.meta.decision_period,
             "eval": file.meta.eval,
         })
         .to_string();
@@ -176,15 +181,15 @@ impl Playground {
     }
 
     fn rebuild(&mut self, base: EnvConfig, driver: String) -> Result<(), JsError> {
-        let (cfg, d) = match driver.as_str() {
-            "random" => (base.clone(), Driver::Random(RandomPolicy)),
-            "heuristic" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base)))),
+        let (cfg, d, period) = match driver.as_str() {
+            "random" => (base.clone(), Driver::Random(RandomPolicy), 1),
+            "heuristic" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))), 1),
             "file" => {
                 let file = self.file.as_ref().ok_or_else(|| js_error("no policy file loaded"))?;
                 let cfg = file.adapt_env(base.clone());
                 cfg.validate().map_err(js_error)?;
                 file.check_env(&cfg).map_err(js_error)?;
-                (cfg, Driver::Neural(NeuralPolicy::new(file.actors.clone())))
+                (cfg, Driver::Neural(NeuralPolicy::new(file.actors.clone())), file.meta.decision_period)
             }
             other => return Err(js_error(format!("unknown policy {other:?}: use heuristic, random or file"))),
         };
@@ -194,6 +199,7 @@ impl Playground {
         self.env = env;
         self.driver = d;
         self.driver_name = driver;
+        self.period = period;
         self.actions = vec![Action::Hover; n];
         self.probs = vec![0.0; n * Action::COUNT];
         self.episode = 0;
@@ -223,7 +229,11 @@ impl Playground {
                 break;
             }
             taken += 1;
-            self.decide();
+            // A file trained with a decision period holds its actions
+            // for that many steps, as in training.
+            if fmaac_core::policy::decides_at(self.env.steps(), self.period) {
+                self.decide();
+            }
         }
         self.bufs.refresh(&self.env);
         taken
@@ -251,6 +261,11 @@ impl Playground {
             episode: self.episode,
             mean_return: m.mean_return(),
         }
+    }
+
+    /// Physics steps per decision of the running policy (1: every step).
+    pub fn decision_period(&self) -> u32 {
+        self.period
     }
 
     /// The policy's name: heuristic, random or file.

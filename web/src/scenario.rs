@@ -19,10 +19,32 @@ pub fn fingerprint(env: &Env) -> Vec<u64> {
 }
 
 fn play(cfg: EnvConfig, policy: &mut dyn Policy, mode: ActMode, seed: u64, steps: u32) -> Result<Vec<u64>, String> {
+    play_every(cfg, policy, mode, seed, steps, 1)
+}
+
+fn play_every(
+    cfg: EnvConfig,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    seed: u64,
+    steps: u32,
+    period: u32,
+) -> Result<Vec<u64>, String> {
     let mut env = Env::new(cfg).map_err(|e| e.to_string())?;
     env.reset(seed);
-    fmaac_core::policy::play(&mut env, policy, mode, &mut EnvRng::new(seed), steps).map_err(|e| e.to_string())?;
+    fmaac_core::policy::play(&mut env, policy, mode, &mut EnvRng::new(seed), steps, period)
+        .map_err(|e| e.to_string())?;
     Ok(fingerprint(&env))
+}
+
+/// Every scenario's fingerprint, by name: what `tests/fingerprints.json`
+/// pins for both builds.
+pub fn all() -> Result<serde_json::Value, String> {
+    Ok(serde_json::json!({
+        "heuristic_1000": heuristic_1000()?,
+        "neural_1000": neural_1000()?,
+        "neural_held_1000": neural_held_1000()?,
+    }))
 }
 
 /// 1000 steps of the scripted planner on the default config, seed 7.
@@ -37,4 +59,12 @@ pub fn neural_1000() -> Result<Vec<u64>, String> {
     let file = PolicyFile::from_bytes(GOLDEN_FUSION).map_err(|e| e.to_string())?;
     let cfg = file.adapt_env(EnvConfig { num_agents: 6, episode_len: 1000, ..EnvConfig::default() });
     play(cfg, &mut NeuralPolicy::new(file.actors), ActMode::Sample, 11, 1000)
+}
+
+/// The same actors deciding every 5 steps and holding their actions in
+/// between (a decision period, as a file trained with k = 5 plays).
+pub fn neural_held_1000() -> Result<Vec<u64>, String> {
+    let file = PolicyFile::from_bytes(GOLDEN_FUSION).map_err(|e| e.to_string())?;
+    let cfg = file.adapt_env(EnvConfig { num_agents: 6, episode_len: 1000, ..EnvConfig::default() });
+    play_every(cfg, &mut NeuralPolicy::new(file.actors), ActMode::Sample, 11, 1000, 5)
 }

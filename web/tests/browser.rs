@@ -13,7 +13,7 @@ wasm_bindgen_test_configure!(run_in_browser);
 #[wasm_bindgen_test]
 fn fingerprints_match_the_native_build() {
     let pinned: serde_json::Value = serde_json::from_str(include_str!("fingerprints.json")).unwrap();
-    let got = serde_json::json!({ "heuristic_1000": scenario::heuristic_1000().unwrap(), "neural_1000": scenario::neural_1000().unwrap() });
+    let got = scenario::all().unwrap();
     assert_eq!(got, pinned);
 }
 
@@ -29,6 +29,33 @@ fn playground_steps_and_reports() {
     pg.set_policy("random").unwrap();
     pg.step(10);
     assert_eq!(pg.policy_name(), "random");
+}
+
+/// A file trained with a decision period plays as trained: its sampled
+/// actions change only every k steps.
+#[wasm_bindgen_test]
+fn a_files_decision_period_holds_its_actions() {
+    let mut file = fmaac_core::policy_file::PolicyFile::from_bytes(scenario::GOLDEN_FUSION).unwrap();
+    file.meta.decision_period = 5;
+    let mut pg = Playground::new(r#"{"num_agents": 6}"#, 2).unwrap();
+    let info: serde_json::Value = serde_json::from_str(&pg.load_policy(&file.to_bytes().unwrap()).unwrap()).unwrap();
+    assert_eq!(info["decision_period"], 5);
+    assert_eq!(pg.decision_period(), 5);
+    pg.set_sampling(true);
+    let (mut changes_inside, mut changes_at) = (0, 0);
+    let mut last = pg.actions();
+    for t in 1..=60u32 {
+        pg.step(1);
+        let now = pg.actions();
+        if now != last {
+            if t % 5 == 0 { changes_at += 1 } else { changes_inside += 1 }
+        }
+        last = now;
+    }
+    assert_eq!(changes_inside, 0, "actions held between decisions");
+    assert!(changes_at >= 8, "sampled decisions change the actions: {changes_at} of 12");
+    pg.set_policy("heuristic").unwrap();
+    assert_eq!(pg.decision_period(), 1);
 }
 
 #[wasm_bindgen_test]

@@ -11,7 +11,7 @@ fn pinned() -> serde_json::Value {
 
 #[test]
 fn native_fingerprints_match_the_pinned_ones() {
-    let got = serde_json::json!({ "heuristic_1000": scenario::heuristic_1000().unwrap(), "neural_1000": scenario::neural_1000().unwrap() });
+    let got = scenario::all().unwrap();
     if std::env::var_os("FMAAC_PIN_FINGERPRINTS").is_some() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fingerprints.json");
         std::fs::write(path, serde_json::to_string_pretty(&got).unwrap()).unwrap();

@@ -51,23 +51,36 @@ pub trait Policy {
     }
 }
 
+/// Whether a policy that decides every `period` physics steps chooses anew
+/// at episode step `step`: at steps 0, k, 2k, ...; in between it holds its
+/// action. A period of 0 reads as 1.
+pub fn decides_at(step: u32, period: u32) -> bool {
+    step % period.max(1) == 0
+}
+
 /// Plays `policy` in `env` from its current state until the episode ends or
-/// `steps` steps have passed, whichever is first.
+/// `steps` steps have passed, whichever is first. The policy decides every
+/// `period` steps of the episode ([`decides_at`]) and its actions are held
+/// in between; `steps` counts physics steps.
 pub fn play(
     env: &mut crate::Env,
     policy: &mut dyn Policy,
     mode: ActMode,
     rng: &mut EnvRng,
     steps: u32,
+    period: u32,
 ) -> Result<(), crate::StepError> {
     let n = env.config().num_agents;
     let layout = *env.layout();
     let (mut actions, mut probs) = (alloc::vec![Action::Hover; n], alloc::vec![0.0; n * Action::COUNT]);
-    for _ in 0..steps {
+    for t in 0..steps {
         if env.is_done() {
             break;
         }
-        policy.act(env.observations(), &layout, mode, rng, &mut probs, &mut actions);
+        // A fresh decision at the first step played, whatever the clock says.
+        if t == 0 || decides_at(env.steps(), period) {
+            policy.act(env.observations(), &layout, mode, rng, &mut probs, &mut actions);
+        }
         env.step(&actions)?;
     }
     Ok(())

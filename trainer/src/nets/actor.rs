@@ -5,7 +5,9 @@
 //! layer is an [`AgentLinear`] over agent-major activations `[agents,
 //! batch, .]`, so the N actors run as one batched product per layer
 //! instead of N small ones. They stay independent networks: no weight is
-//! shared and each agent's loss reaches only its own slice. Weights keep
+//! shared and each agent's loss reaches only its own slice. A bank of one
+//! actor is shared instead: it drives every agent's rows (parameter
+//! sharing), and every agent's loss reaches it. Weights keep
 //! the `[inputs, outputs]` layout of the policy file, so export is a copy.
 
 use anyhow::{Context, Result, anyhow, bail};

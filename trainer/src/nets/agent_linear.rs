@@ -28,17 +28,33 @@ impl AgentLinear {
         Self { weight: uniform([agents, inputs, outputs]), bias: bias.then(|| uniform([agents, 1, outputs])) }
     }
 
-    /// `x_i W_i + b_i` for every agent i.
+    /// `x_i W_i + b_i` for every agent i. A layer of one agent is shared:
+    /// it maps every agent's rows with the same `W`, `b` (parameter
+    /// sharing), as one product over all agents' rows.
     ///
     /// # Shapes
     /// - `x`: `[agents, batch, in]`
     /// - output: `[agents, batch, out]`
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        let [n, b, i] = x.dims();
+        let shared = self.weight.dims()[0] == 1 && n > 1;
+        let x = if shared { x.reshape([1, n * b, i]) } else { x };
         let y = x.matmul(self.weight.val());
-        match &self.bias {
-            Some(b) => y + b.val(),
+        let y = match &self.bias {
+            Some(bias) => y + bias.val(),
             None => y,
+        };
+        if shared {
+            let out = y.dims()[2];
+            y.reshape([n, b, out])
+        } else {
+            y
         }
+    }
+
+    /// How many agents have their own weights (1: shared by all).
+    pub fn agents(&self) -> usize {
+        self.weight.dims()[0]
     }
 }
 
@@ -57,5 +73,22 @@ mod tests {
         let x = Tensor::<3>::from_data(TensorData::new(vec![1.0f32, 1.0, 2.0, 4.0], [2, 1, 2]), &device);
         // Agent 0: 1 + 2 + 0.5; agent 1: -2 + 2 - 3.
         assert_eq!(l.forward(x).into_data().try_to_vec::<f32>().unwrap(), vec![3.5, -3.0]);
+    }
+
+    #[test]
+    fn a_one_agent_layer_is_shared_by_every_agent() {
+        let device = Device::flex();
+        let mut l = AgentLinear::init(1, 2, 1, 2, true, &device);
+        l.weight = Param::from_tensor(Tensor::from_data(TensorData::new(vec![1.0f32, 2.0], [1, 2, 1]), &device));
+        l.bias = Some(Param::from_tensor(Tensor::from_data(TensorData::new(vec![0.5f32], [1, 1, 1]), &device)));
+        // Three agents, two rows each.
+        let x = Tensor::<3>::from_data(
+            TensorData::new(vec![1.0f32, 1.0, 0.0, 1.0, 2.0, 0.0, 1.0, 0.0, -1.0, -1.0, 0.0, 0.0], [3, 2, 2]),
+            &device,
+        );
+        let y = l.forward(x);
+        assert_eq!(y.dims(), [3, 2, 1]);
+        assert_eq!(y.into_data().try_to_vec::<f32>().unwrap(), vec![3.5, 2.5, 2.5, 1.5, -2.5, 0.5]);
+        assert_eq!(l.agents(), 1);
     }
 }

@@ -45,6 +45,9 @@ pub struct CriticShape {
     pub heads: usize,
     /// F-MAAC's dissimilarity layer DV, and what it compares.
     pub dissimilarity: Dissimilarity,
+    /// Parameter sharing: one SE, SAE, DV and Q head for every agent
+    /// instead of one each (the heads' K, Q, V are shared anyway).
+    pub shared: bool,
 }
 
 /// What one forward pass of the critic gives.
@@ -94,25 +97,27 @@ impl AttentionCritic {
     /// in), fan in counted over the whole concatenated input).
     pub fn init(shape: CriticShape, device: &Device) -> Self {
         let (n, h, o) = (shape.agents, shape.hidden, shape.obs_dim);
+        // Agents with their own per-agent layers: all, or one shared.
+        let own = if shape.shared { 1 } else { n };
         let bare = |i, o| LinearConfig::new(i, o).with_bias(false).init(device);
         let with_dv = shape.dissimilarity != Dissimilarity::Off;
         let head_in = if with_dv { 3 * h } else { 2 * h };
         let sae_in = o + Action::COUNT;
         let others = n.saturating_sub(1).max(1) * h;
         Self {
-            state_encoder: AgentLinear::init(n, o, h, o, true, device),
-            sae_obs: AgentLinear::init(n, o, h, sae_in, true, device),
-            sae_action: AgentLinear::init(n, Action::COUNT, h, sae_in, false, device),
+            state_encoder: AgentLinear::init(own, o, h, o, true, device),
+            sae_obs: AgentLinear::init(own, o, h, sae_in, true, device),
+            sae_action: AgentLinear::init(own, Action::COUNT, h, sae_in, false, device),
             keys: bare(h, h),
             queries: bare(h, h),
             values: LinearConfig::new(h, h).init(device),
             // One input block per agent j; agent i's own block always sees
             // d_ii = 0, so DV_i is eq. 16's Linear over the others exactly.
-            dv: with_dv.then(|| AgentLinear::init(n, n * h, h, others, true, device)),
-            hidden_se: AgentLinear::init(n, h, h, head_in, true, device),
-            hidden_x: AgentLinear::init(n, h, h, head_in, false, device),
-            hidden_dv: with_dv.then(|| AgentLinear::init(n, h, h, head_in, false, device)),
-            q_out: AgentLinear::init(n, h, Action::COUNT, h, true, device),
+            dv: with_dv.then(|| AgentLinear::init(own, n * h, h, others, true, device)),
+            hidden_se: AgentLinear::init(own, h, h, head_in, true, device),
+            hidden_x: AgentLinear::init(own, h, h, head_in, false, device),
+            hidden_dv: with_dv.then(|| AgentLinear::init(own, h, h, head_in, false, device)),
+            q_out: AgentLinear::init(own, h, Action::COUNT, h, true, device),
             shape,
         }
     }
@@ -213,7 +218,7 @@ mod tests {
         let device = Device::flex();
         device.seed(8);
         for dissimilarity in [Dissimilarity::Off, Dissimilarity::Paper, Dissimilarity::PreActivation] {
-            let shape = CriticShape { agents: 3, obs_dim: 10, hidden: 16, heads: 4, dissimilarity };
+            let shape = CriticShape { agents: 3, obs_dim: 10, hidden: 16, heads: 4, dissimilarity, shared: false };
             let critic = AttentionCritic::init(shape, &device);
             let obs = Tensor::<3>::random([3, 5, 10], Distribution::Default, &device);
             let out = critic.forward(obs.clone(), one_hot(5, &[0, 1, 2], &device));
@@ -256,6 +261,27 @@ mod tests {
         }
     }
 
+    /// With shared parameters the critic treats agents alike: swapping two
+    /// agents' observations and actions swaps their Q values (the DV layer
+    /// reads the others by position, so it is left out here).
+    #[test]
+    fn a_shared_critic_is_the_same_function_for_every_agent() {
+        let device = Device::flex();
+        device.seed(3);
+        let shape =
+            CriticShape { agents: 3, obs_dim: 6, hidden: 8, heads: 2, dissimilarity: Dissimilarity::Off, shared: true };
+        let critic = AttentionCritic::init(shape, &device);
+        assert_eq!(critic.state_encoder.agents(), 1);
+        let obs = Tensor::<3>::random([3, 4, 6], Distribution::Default, &device);
+        let q = critic.forward(obs.clone(), one_hot(4, &[0, 1, 2], &device)).q;
+        let swap = |t: Tensor<3>| Tensor::cat(vec![t.clone().narrow(0, 1, 1), t.clone().narrow(0, 0, 1), t.narrow(0, 2, 1)], 0);
+        let swapped = critic.forward(swap(obs), one_hot(4, &[1, 0, 2], &device)).q;
+        let (a, b) = (swap(q).into_data().try_to_vec::<f32>().unwrap(), swapped.into_data().try_to_vec::<f32>().unwrap());
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-5, "{x} vs {y}");
+        }
+    }
+
     #[test]
     fn the_regulariser_skips_each_agents_score_for_itself() {
         let device = Device::flex();
@@ -275,7 +301,7 @@ mod tests {
         let device = Device::flex();
         device.seed(9);
         let fraction = |mode| {
-            let shape = CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode };
+            let shape = CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode, shared: false };
             let critic = AttentionCritic::init(shape, &device);
             let obs = Tensor::<3>::random([5, 16, 84], Distribution::Normal(0.0, 1.0), &device);
             nonzero_fraction(critic.forward(obs, one_hot(16, &[0, 1, 2, 3, 4], &device)).dissimilarity.unwrap())

@@ -12,6 +12,7 @@ pub mod gumbel;
 pub mod mlp_critic;
 pub mod snapshot;
 pub mod soft_update;
+pub mod temperature;
 
 use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::Action;

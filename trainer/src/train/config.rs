@@ -131,6 +131,38 @@ pub struct TrainConfig {
     /// runs the hold delayed that but did not prevent it).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub actor_warmup: u64,
+    /// Physics steps per decision: the actors act every k steps and hold
+    /// the action, and one transition sums the held steps' rewards (1: the
+    /// paper's, a decision every 0.02 s step). `steps_per_update` then
+    /// counts decisions, and `gamma` discounts per decision. Recorded in
+    /// the policy file, so `eval` and the playground play it as trained.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub decision_period: u32,
+    /// Decisions in one target's return: `y = sum_t gamma^t r_t + gamma^n
+    /// Q'(o_n, a_n)` (1: the paper's one-step targets).
+    #[serde(default = "one_usize", skip_serializing_if = "is_one_usize")]
+    pub n_step: usize,
+    /// Team reward mixing w in [0, 1]: each UAV learns from `(1 - w) r_i +
+    /// w mean_j r_j`, so crowding one cube is no UAV's best reply (0: the
+    /// paper's individual rewards). Metrics still report the env's own.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub team_reward: f64,
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(v: &u32) -> bool {
+    *v == 1
+}
+
+fn one_usize() -> usize {
+    1
+}
+
+fn is_one_usize(v: &usize) -> bool {
+    *v == 1
 }
 
 /// Leaves a count that is off (zero) out of `config.json`, so configs
@@ -162,6 +194,27 @@ impl TrainConfig {
             guide_envs: 0,
             guide_episodes: None,
             actor_warmup: 0,
+            decision_period: 1,
+            n_step: 1,
+            team_reward: 0.0,
+        }
+    }
+
+    /// The learner's discount per decision.
+    pub fn gamma(&self) -> f64 {
+        match &self.hyper {
+            Hyper::Maac(h) => h.gamma,
+            Hyper::Ddpg(h) => h.gamma,
+        }
+    }
+
+    /// How the rollouts turn steps into transitions.
+    pub fn protocol(&self) -> super::rollout::Protocol {
+        super::rollout::Protocol {
+            decision_period: self.decision_period,
+            n_step: self.n_step,
+            team_reward: self.team_reward as f32,
+            gamma: self.gamma() as f32,
         }
     }
 
@@ -204,6 +257,23 @@ impl TrainConfig {
         }
         if self.checkpoint_every == 0 {
             bail!("checkpoint_every must be at least 1");
+        }
+        let max_k = fmaac_core::policy_file::MAX_DECISION_PERIOD;
+        if !(1..=max_k).contains(&self.decision_period) {
+            bail!("decision_period must be between 1 and {max_k}, got {}", self.decision_period);
+        }
+        if self.decision_period > 1 && self.guide_envs > 0 {
+            bail!(
+                "guide_envs cannot be combined with decision_period {}: the planner must act every physics \
+                 step (held for {0} steps it delivers nothing), and its transitions would not be decisions",
+                self.decision_period
+            );
+        }
+        if !(1..=100).contains(&self.n_step) {
+            bail!("n_step must be between 1 and 100, got {}", self.n_step);
+        }
+        if !(0.0..=1.0).contains(&self.team_reward) {
+            bail!("team_reward must be in [0, 1], got {}", self.team_reward);
         }
         match (&self.hyper, self.algo) {
             (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
@@ -270,8 +340,32 @@ mod tests {
             assert_eq!(back, c);
         }
         let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
+        for field in ["decision_period", "n_step", "team_reward"] {
+            assert!(!json.contains(field), "the paper's protocol writes no {field}");
+        }
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, TrainConfig::paper(Algo::Fmaac));
         assert!(serde_json::from_str::<TrainConfig>(&json.replace("\"batch\"", "\"batchh\"")).is_err());
+    }
+
+    #[test]
+    fn the_five_uav_levers_are_checked_and_recorded() {
+        let mut c = TrainConfig { decision_period: 5, n_step: 3, team_reward: 0.5, ..TrainConfig::paper(Algo::Fmaac) };
+        c.validate().unwrap();
+        let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(back, c);
+        assert_ne!(c.fingerprint(), TrainConfig::paper(Algo::Fmaac).fingerprint());
+        let p = c.protocol();
+        assert_eq!((p.decision_period, p.n_step, p.team_reward, p.gamma), (5, 3, 0.5, 0.99));
+        for (bad, field) in [
+            (TrainConfig { decision_period: 0, ..c.clone() }, "decision_period"),
+            (TrainConfig { n_step: 0, ..c.clone() }, "n_step"),
+            (TrainConfig { team_reward: 1.5, ..c.clone() }, "team_reward"),
+            (TrainConfig { envs: 4, guide_envs: 1, ..c.clone() }, "guide_envs"),
+        ] {
+            assert!(bad.validate().unwrap_err().to_string().contains(field), "{field}");
+        }
+        c.team_reward = f64::NAN;
+        assert!(c.validate().is_err());
     }
 }

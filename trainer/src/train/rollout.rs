@@ -5,11 +5,18 @@
 //! reach the replay buffer in environment order, so a run is the same
 //! whatever the thread count.
 //!
+//! Each decision's actions are held for the protocol's decision period,
+//! the held steps' rewards summed (and mixed with the team's mean, if
+//! asked); with n-step targets a transition sums n decisions' discounted
+//! rewards and bootstraps gamma^n later ([`Protocol`]).
+//!
 //! An environment can instead be *guided*: flown by the scripted planner
 //! (sampling its action probabilities) for the episode. Its transitions
 //! fill the buffer like any others; the off-policy critic and actors learn
 //! from them what delivering looks like, which the learners' own
 //! exploration almost never shows them early on.
+
+use std::collections::VecDeque;
 
 use anyhow::Result;
 use fmaac_core::nn::Actor;
@@ -38,6 +45,61 @@ pub mod stream {
     pub const LEARN: u64 = 3;
 }
 
+/// How the environments' steps become the learner's transitions. The
+/// defaults (1, 1, 0) are the paper's: one transition per physics step,
+/// one-step targets, each UAV's own reward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Protocol {
+    /// Physics steps per decision: an action is held this long, and the
+    /// transition's reward is the sum over the held steps (ML-Agents'
+    /// DecisionPeriod).
+    pub decision_period: u32,
+    /// Decisions summed into one transition's return (n-step targets).
+    pub n_step: usize,
+    /// Team reward mixing w: each UAV is paid `(1 - w) r_i + w mean_j r_j`.
+    pub team_reward: f32,
+    /// The learner's discount per decision.
+    pub gamma: f32,
+}
+
+impl Default for Protocol {
+    fn default() -> Self {
+        Self { decision_period: 1, n_step: 1, team_reward: 0.0, gamma: 0.99 }
+    }
+}
+
+impl Protocol {
+    /// Each UAV's reward mixed with the team's mean, in place.
+    pub fn mix(&self, rewards: &mut [f32]) {
+        if self.team_reward == 0.0 || rewards.is_empty() {
+            return;
+        }
+        let mean = rewards.iter().sum::<f32>() / rewards.len() as f32;
+        let w = self.team_reward;
+        for r in rewards {
+            *r = (1.0 - w) * *r + w * mean;
+        }
+    }
+}
+
+/// One decision waiting for the n - 1 after it (n-step returns).
+#[derive(Clone, Debug, Default)]
+struct Decision {
+    obs: Vec<f32>,
+    actions: Vec<u8>,
+    rewards: Vec<f32>,
+}
+
+/// A transition ready for the replay buffer.
+#[derive(Clone, Debug, Default)]
+struct Ready {
+    obs: Vec<f32>,
+    actions: Vec<u8>,
+    rewards: Vec<f32>,
+    next_obs: Vec<f32>,
+    discount: f32,
+}
+
 struct Slot {
     env: Env,
     rng: EnvRng,
@@ -45,20 +107,80 @@ struct Slot {
     planner: HeuristicPolicy,
     /// Whether the planner flies this episode.
     guided: bool,
-    obs: Vec<f32>,
     probs: Vec<f32>,
     actions: Vec<Action>,
-    indices: Vec<u8>,
+    /// Decisions not yet n steps old.
+    window: VecDeque<Decision>,
+    /// Transitions made by the last step, in order.
+    ready: Vec<Ready>,
+    /// Consumed decisions, whose buffers are reused.
+    spare: Vec<Decision>,
+}
+
+impl Slot {
+    /// One decision: choose, hold the actions for the decision period,
+    /// sum and mix the rewards, and turn the decisions that now have their
+    /// n successors (all of them when the episode ends) into transitions.
+    /// Returns the physics steps taken.
+    fn decide(&mut self, p: &Protocol) -> Result<u32> {
+        let mut d = self.spare.pop().unwrap_or_default();
+        d.obs.clear();
+        d.obs.extend_from_slice(self.env.observations());
+        let layout = *self.env.layout();
+        let policy: &mut dyn Policy = if self.guided { &mut self.planner } else { &mut self.policy };
+        policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions);
+        d.actions.clear();
+        d.actions.extend(self.actions.iter().map(|&a| a as u8));
+        d.rewards.clear();
+        d.rewards.resize(self.actions.len(), 0.0);
+        let mut steps = 0;
+        while steps < p.decision_period.max(1) && !self.env.is_done() {
+            self.env.step(&self.actions)?;
+            for (sum, r) in d.rewards.iter_mut().zip(self.env.rewards()) {
+                *sum += r;
+            }
+            steps += 1;
+        }
+        p.mix(&mut d.rewards);
+        self.window.push_back(d);
+        // Time limits are not terminal states: a transition cut short by
+        // the episode's end bootstraps from its last observation, with the
+        // discount of the decisions it holds.
+        let done = self.env.is_done();
+        while self.window.len() >= p.n_step.max(1) || (done && !self.window.is_empty()) {
+            let m = self.window.len().min(p.n_step.max(1));
+            let mut t = Ready::default();
+            let first = &self.window[0];
+            t.obs.clone_from(&first.obs);
+            t.actions.clone_from(&first.actions);
+            t.rewards = vec![0.0; first.rewards.len()];
+            let mut g = 1.0f32;
+            for later in self.window.iter().take(m) {
+                for (sum, r) in t.rewards.iter_mut().zip(&later.rewards) {
+                    *sum += g * r;
+                }
+                g *= p.gamma;
+            }
+            t.next_obs.extend_from_slice(self.env.observations());
+            t.discount = g;
+            self.ready.push(t);
+            if let Some(used) = self.window.pop_front() {
+                self.spare.push(used);
+            }
+        }
+        Ok(steps)
+    }
 }
 
 /// K environments and their exploring actors.
 pub struct Rollouts {
     slots: Vec<Slot>,
+    protocol: Protocol,
 }
 
 impl Rollouts {
-    /// `envs` environments of `cfg`.
-    pub fn new(cfg: &EnvConfig, envs: usize, actors: Vec<Actor>) -> Result<Self> {
+    /// `envs` environments of `cfg`, turned into transitions by `protocol`.
+    pub fn new(cfg: &EnvConfig, envs: usize, actors: Vec<Actor>, protocol: Protocol) -> Result<Self> {
         let n = cfg.num_agents;
         let slots = (0..envs)
             .map(|_| {
@@ -68,14 +190,15 @@ impl Rollouts {
                     policy: NeuralPolicy::new(actors.clone()),
                     planner: HeuristicPolicy::new(Scale::for_config(cfg)),
                     guided: false,
-                    obs: Vec::new(),
                     probs: vec![0.0; n * Action::COUNT],
                     actions: vec![Action::Hover; n],
-                    indices: vec![0; n],
+                    window: VecDeque::new(),
+                    ready: Vec::new(),
+                    spare: Vec::new(),
                 })
             })
             .collect::<Result<_>>()?;
-        Ok(Self { slots })
+        Ok(Self { slots, protocol })
     }
 
     /// Starts episode `first + k` in environment k; the first `guided`
@@ -86,6 +209,7 @@ impl Rollouts {
             s.env.reset(derive_seed(seed, stream::ENV, e));
             s.rng = EnvRng::new(derive_seed(seed, stream::ACT, e));
             s.guided = k < guided;
+            s.window.clear();
         }
     }
 
@@ -96,31 +220,21 @@ impl Rollouts {
         }
     }
 
-    /// One sampled step in every environment; transitions go to `buffer`.
-    /// Returns whether the episodes are over.
-    pub fn step(&mut self, buffer: &mut ReplayBuffer) -> Result<bool> {
-        let results: Vec<Result<()>> = self
-            .slots
-            .par_iter_mut()
-            .map(|s| {
-                s.obs.clear();
-                s.obs.extend_from_slice(s.env.observations());
-                let layout = *s.env.layout();
-                let policy: &mut dyn Policy = if s.guided { &mut s.planner } else { &mut s.policy };
-                policy.act(&s.obs, &layout, ActMode::Sample, &mut s.rng, &mut s.probs, &mut s.actions);
-                for (i, a) in s.indices.iter_mut().zip(&s.actions) {
-                    *i = *a as u8;
-                }
-                s.env.step(&s.actions)?;
-                Ok(())
-            })
-            .collect();
-        for (s, r) in self.slots.iter().zip(results) {
-            r?;
-            // Time limits are not terminal states: bootstrap through them.
-            buffer.push(&s.obs, &s.indices, s.env.rewards(), s.env.observations(), false);
+    /// One decision in every environment (`decision_period` physics steps,
+    /// fewer at an episode's end); the transitions it completes go to
+    /// `buffer`, in environment order. Returns whether the episodes are
+    /// over and the physics steps taken over all environments.
+    pub fn step(&mut self, buffer: &mut ReplayBuffer) -> Result<(bool, u64)> {
+        let protocol = self.protocol;
+        let results: Vec<Result<u32>> = self.slots.par_iter_mut().map(|s| s.decide(&protocol)).collect();
+        let mut steps = 0;
+        for (s, r) in self.slots.iter_mut().zip(results) {
+            steps += r? as u64;
+            for t in s.ready.drain(..) {
+                buffer.push(&t.obs, &t.actions, &t.rewards, &t.next_obs, t.discount);
+            }
         }
-        Ok(self.slots.iter().all(|s| s.env.is_done()))
+        Ok((self.slots.iter().all(|s| s.env.is_done()), steps))
     }
 
     /// The environments, for their episode metrics, each with whether
@@ -143,6 +257,76 @@ impl Rollouts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// 23 steps with k = 5, n = 3, w = 0.5, gamma 0.9: decisions at steps
+    /// 0, 5, 10, 15 and 20 (the last holds 3 steps); the transitions
+    /// against the same episode replayed by hand with the recorded actions.
+    #[test]
+    fn held_actions_summed_mixed_rewards_and_n_step_returns_by_hand() {
+        let cfg = EnvConfig { num_agents: 3, episode_len: 23, ..EnvConfig::default() };
+        let device = burn::tensor::Device::flex();
+        let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
+        let actors = crate::nets::actor::ActorBank::init(fmaac_core::nn::ActorArch::maac(), layout, 1, &device)
+            .to_core()
+            .unwrap();
+        let protocol = Protocol { decision_period: 5, n_step: 3, team_reward: 0.5, gamma: 0.9 };
+        let mut r = Rollouts::new(&cfg, 1, actors, protocol).unwrap();
+        r.reset(4, 0, 0);
+        let mut by_hand = r.slots[0].env.clone();
+        let mut ready = Vec::new();
+        let mut steps = Vec::new();
+        loop {
+            steps.push(r.slots[0].decide(&protocol).unwrap());
+            ready.extend(r.slots[0].ready.drain(..).map(|t| (steps.len(), t)));
+            if r.slots[0].env.is_done() {
+                break;
+            }
+        }
+        assert_eq!(steps, [5, 5, 5, 5, 3]);
+        // Transitions appear once their 3 successors exist, the rest at the end.
+        assert_eq!(ready.iter().map(|(d, _)| *d).collect::<Vec<_>>(), [3, 4, 5, 5, 5]);
+        // Replay: per decision, its observation and its mixed reward sum.
+        let (mut obs, mut rewards) = (Vec::new(), Vec::new());
+        for (j, hold) in steps.iter().enumerate() {
+            obs.push(by_hand.observations().to_vec());
+            let actions: Vec<Action> =
+                ready[j].1.actions.iter().map(|&a| Action::from_index(a as usize).unwrap()).collect();
+            let mut sum = vec![0.0f32; 3];
+            for _ in 0..*hold {
+                by_hand.step(&actions).unwrap();
+                sum.iter_mut().zip(by_hand.rewards()).for_each(|(s, r)| *s += r);
+            }
+            let mean = sum.iter().sum::<f32>() / 3.0;
+            rewards.push(sum.iter().map(|r| 0.5 * r + 0.5 * mean).collect::<Vec<f32>>());
+        }
+        obs.push(by_hand.observations().to_vec());
+        assert!(rewards.iter().flatten().any(|&r| r != 0.0), "the episode pays something");
+        for (j, (_, t)) in ready.iter().enumerate() {
+            let m = 3.min(5 - j);
+            assert_eq!(t.obs, obs[j], "transition {j} starts at decision {j}");
+            assert_eq!(t.next_obs, obs[j + m], "and bootstraps {m} decisions later");
+            assert!((t.discount - 0.9f32.powi(m as i32)).abs() < 1e-6, "{j}: {}", t.discount);
+            for u in 0..3 {
+                let want: f32 = (0..m).map(|i| 0.9f32.powi(i as i32) * rewards[j + i][u]).sum();
+                assert!((t.rewards[u] - want).abs() < 1e-4, "transition {j}, UAV {u}: {} vs {want}", t.rewards[u]);
+            }
+        }
+    }
+
+    #[test]
+    fn team_mixing_pays_each_its_share_of_the_mean() {
+        let p = Protocol { team_reward: 0.25, ..Protocol::default() };
+        let mut r = [4.0, 0.0, -10.0, 2.0];
+        p.mix(&mut r);
+        // Mean -1: 0.75 r_i - 0.25.
+        assert_eq!(r, [2.75, -0.25, -7.75, 1.25]);
+        let mut same = [3.0, -1.0];
+        Protocol::default().mix(&mut same);
+        assert_eq!(same, [3.0, -1.0]);
+        let mut team = [3.0, -1.0];
+        Protocol { team_reward: 1.0, ..Protocol::default() }.mix(&mut team);
+        assert_eq!(team, [1.0, 1.0]);
+    }
 
     #[test]
     fn seeds_differ_by_stream_and_episode_and_repeat() {

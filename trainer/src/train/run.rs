@@ -1,7 +1,8 @@
 //! The training loop of every learner, as the reference's main script:
-//! K environments step together; every `steps_per_update` environment
-//! steps (summed over them), once the buffer holds a batch, the learner
-//! makes `updates_per_cycle` updates and the rollout actors are refreshed.
+//! K environments step together; every `steps_per_update` decisions
+//! (summed over them; a decision is one physics step unless the run has a
+//! decision period), once the buffer holds a batch, the learner makes
+//! `updates_per_cycle` updates and the rollout actors are refreshed.
 
 use std::collections::VecDeque;
 use std::fs;
@@ -24,7 +25,7 @@ use crate::replay::{Batch, ReplayBuffer};
 
 /// One line of `metrics.jsonl`: a finished episode, and the mean of the
 /// updates made while it ran.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeRecord {
     /// 1-based episode number.
     pub episode: u64,
@@ -60,6 +61,25 @@ pub struct EpisodeRecord {
     /// exploration) rather than the actors.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub guided: bool,
+    /// Mean entropy weight alpha of the episode's updates (MAAC, F-MAAC).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
+    /// Mean critic value of the sampled transitions' actions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_mean: Option<f64>,
+    /// Mean critic target.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_mean: Option<f64>,
+    /// Mean standard deviation of the actors' advantages.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub advantage_std: Option<f64>,
+    /// The reward normaliser's mean and standard deviation (the replay
+    /// buffer's, averaged over UAVs) when the episode ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reward_mean: Option<f64>,
+    /// See `reward_mean`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reward_std: Option<f64>,
 }
 
 /// How `train` runs.
@@ -203,14 +223,17 @@ fn start_actors(cfg: &TrainConfig, learner: &mut dyn Learner, path: &Path) -> Re
         ))
         .with_context(context);
     }
-    let (k, n) = (file.actors.len(), cfg.env.num_agents);
+    // The run's actors: one per UAV, or one shared.
+    let (k, n) = (file.actors.len(), learner.export_actors()?.len());
     let actors = if k > 0 && k < n { (0..n).map(|i| file.actors[i % k].clone()).collect() } else { file.actors };
     learner.load_actors(&actors).with_context(context)
 }
 
 fn policy_file(cfg: &TrainConfig, learner: &dyn Learner, episodes: u64) -> Result<PolicyFile> {
     let (arch, env) = (cfg.hyper.actor().clone(), cfg.env.clone());
-    crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, learner.export_actors()?)
+    let mut file = crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, learner.export_actors()?)?;
+    file.meta.decision_period = cfg.decision_period;
+    Ok(file)
 }
 
 /// Trains (or resumes) the run in `dir` to its episode budget.
@@ -240,7 +263,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         start_actors(&cfg, learner.as_mut(), path)?;
     }
     let mut buffer = ReplayBuffer::new(n, layout.len(), cfg.buffer);
-    let mut rollouts = Rollouts::new(&cfg.env, cfg.envs, learner.export_actors()?)?;
+    let mut rollouts = Rollouts::new(&cfg.env, cfg.envs, learner.export_actors()?, cfg.protocol())?;
     let mut log = fs::OpenOptions::new()
         .append(true)
         .create(true)
@@ -270,16 +293,18 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
     while progress.episodes < cfg.episodes {
         let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
         if rollouts.len() != k {
-            rollouts = Rollouts::new(&cfg.env, k, learner.export_actors()?)?;
+            rollouts = Rollouts::new(&cfg.env, k, learner.export_actors()?, cfg.protocol())?;
         }
         rollouts.reset(cfg.seed, progress.episodes, cfg.guided_envs(progress.episodes));
         let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {
-            let done = rollouts.step(&mut buffer)?;
+            let (done, steps) = rollouts.step(&mut buffer)?;
             let before = progress.env_steps;
-            progress.env_steps += k as u64;
-            let spu = cfg.steps_per_update as u64;
+            progress.env_steps += steps;
+            // A cycle every `steps_per_update` decisions over all
+            // environments, counted in physics steps.
+            let spu = cfg.steps_per_update as u64 * cfg.decision_period as u64;
             if progress.env_steps / spu > before / spu && buffer.len() >= cfg.batch {
                 for _ in 0..cfg.updates_per_cycle {
                     buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch);
@@ -295,6 +320,13 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         }
         progress.wall_seconds = base_wall + session.elapsed().as_secs_f64();
         let m = |f: fn(&UpdateStats) -> f64| mean(stats.iter().map(f));
+        let mo = |f: fn(&UpdateStats) -> Option<f64>| mean(stats.iter().filter_map(f));
+        let (reward_mean, reward_std) = if buffer.is_empty() {
+            (None, None)
+        } else {
+            let s: Vec<(f64, f64)> = (0..n).map(|a| buffer.reward_stats(a)).collect();
+            (mean(s.iter().map(|x| x.0)), mean(s.iter().map(|x| x.1)))
+        };
         let mut lines = String::new();
         for (j, (env, guided)) in rollouts.envs().enumerate() {
             let em = env.metrics();
@@ -311,10 +343,16 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
                 critic_loss: m(|s| s.critic_loss),
                 actor_loss: m(|s| s.actor_loss),
                 policy_entropy: m(|s| s.policy_entropy),
-                attention_entropy: mean(stats.iter().filter_map(|s| s.attention_entropy)),
-                dissimilarity_nonzero: mean(stats.iter().filter_map(|s| s.dissimilarity_nonzero)),
+                attention_entropy: mo(|s| s.attention_entropy),
+                dissimilarity_nonzero: mo(|s| s.dissimilarity_nonzero),
                 wall_seconds: progress.wall_seconds,
                 guided,
+                alpha: mo(|s| s.alpha),
+                q_mean: mo(|s| s.q_mean),
+                target_mean: mo(|s| s.target_mean),
+                advantage_std: mo(|s| s.advantage_std),
+                reward_mean,
+                reward_std,
             };
             if !guided {
                 recent.push_back(rec.mean_episode_reward);
