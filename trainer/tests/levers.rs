@@ -1,0 +1,100 @@
+//! The levers for the five-UAV task end to end: what a run with them
+//! writes, and that evaluation plays its policy file as it was trained.
+
+#![allow(clippy::unwrap_used)]
+
+use burn::tensor::Device;
+use fmaac_core::{ActMode, EnvConfig, NeuralPolicy, ObsScaling};
+use fmaac_trainer::eval::{self, LoadedPolicy};
+use fmaac_trainer::train::{Algo, EpisodeRecord, Hyper, RunOptions, TrainConfig, train};
+
+/// A short F-MAAC run on 3 UAVs of the default map: 2 environments of
+/// 200-step episodes and small networks, updating from the first cycle.
+fn small_run(tag: &str, edit: impl FnOnce(&mut TrainConfig)) -> (std::path::PathBuf, TrainConfig) {
+    let mut c = TrainConfig::paper(Algo::Fmaac);
+    c.env = EnvConfig { num_agents: 3, episode_len: 200, obs_scaling: ObsScaling::Scaled, ..EnvConfig::default() };
+    (c.episodes, c.envs, c.batch, c.buffer, c.steps_per_update) = (4, 2, 32, 10_000, 20);
+    if let Hyper::Maac(h) = &mut c.hyper {
+        (h.hidden, h.heads) = (16, 2);
+    }
+    edit(&mut c);
+    let d = std::env::temp_dir().join(format!("fmaac-levers-{tag}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    train(&d, c.clone(), None, &RunOptions::new(false, false, Device::flex())).unwrap();
+    (d, c)
+}
+
+fn log(d: &std::path::Path) -> Vec<EpisodeRecord> {
+    std::fs::read_to_string(d.join("metrics.jsonl")).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+/// With parameter sharing the policy file holds one actor, says how many
+/// UAVs trained it, and drives teams of 1, 5 and 12 (RADAR slots set by
+/// `adapt`), every UAV by the same actor.
+#[test]
+fn a_shared_run_writes_one_actor_that_drives_any_team() {
+    let (d, _) = small_run("shared", |c| {
+        if let Hyper::Maac(h) = &mut c.hyper {
+            (h.shared, h.target_entropy) = (true, Some(1.0));
+        }
+    });
+    let file = fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
+    assert_eq!((file.meta.agents_trained, file.actors.len(), file.meta.env.num_agents), (1, 1, 3));
+    let updates = log(&d).last().unwrap().updates;
+    assert!(updates > 0, "the run updated");
+    // alpha is learned: it moved from 1 / reward_scale.
+    let alpha = log(&d).last().unwrap().alpha.unwrap();
+    assert!((alpha - 0.01).abs() > 1e-6, "alpha {alpha}");
+    let policy = LoadedPolicy::Neural("shared".into(), Box::new(file.clone()));
+    for uavs in [1, 5, 12] {
+        let cfg = policy.adapt(EnvConfig { num_agents: uavs, episode_len: 100, ..EnvConfig::default() }).unwrap();
+        let mut p = NeuralPolicy::new(file.actors.clone());
+        let r = eval::run_episode(&cfg, &mut p, ActMode::Greedy, 3, 1).unwrap();
+        assert!(r.movement > 0.0, "{uavs} UAVs fly");
+        assert_eq!(p.actors().len(), 1);
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// A run with a decision period records it in its config and its policy
+/// file; evaluation holds the file's actions for that period, which plays
+/// a different episode than deciding every step.
+#[test]
+fn a_decision_period_is_recorded_and_evaluation_honours_it() {
+    let (d, c) = small_run("period", |c| {
+        (c.decision_period, c.n_step, c.team_reward) = (4, 3, 0.5);
+    });
+    let back: TrainConfig = serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap();
+    assert_eq!(back, TrainConfig { episodes: back.episodes, ..c });
+    let records = log(&d);
+    // Physics steps are counted: 4 episodes of 200 steps.
+    assert_eq!(records.last().unwrap().env_steps, 800);
+    assert!(records.last().unwrap().updates > 0);
+    let file = fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
+    assert_eq!(file.meta.decision_period, 4);
+    let policy = LoadedPolicy::Neural("period".into(), Box::new(file.clone()));
+    assert_eq!(policy.decision_period(), 4);
+    let cfg = policy.adapt(EnvConfig { num_agents: 3, episode_len: 300, ..EnvConfig::default() }).unwrap();
+    let report = eval::evaluate(&cfg, &policy, ActMode::Sample, 2, 5, true).unwrap();
+    let played = |period| {
+        (0..2)
+            .map(|i| {
+                let mut p = NeuralPolicy::new(file.actors.clone());
+                eval::run_episode(&cfg, &mut p, ActMode::Sample, 5 + i, period).unwrap()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(report.per_episode, played(4), "eval plays the file's period");
+    assert_ne!(report.per_episode, played(1));
+
+    // The critic diagnostic runs on the same folder, in the run's units.
+    let opts = fmaac_trainer::diagnose::DiagnoseOptions { episodes: 2, states_per_episode: 2, rollouts: 2, seed: 1 };
+    let r = fmaac_trainer::diagnose::diagnose(&d, &opts, &Device::flex()).unwrap();
+    assert_eq!(r.samples.len(), 2 * 2 * 3);
+    assert_eq!(r.horizon % 3, 0, "whole n-step blocks");
+    assert_eq!(r.reward_std, records.last().unwrap().reward_std.unwrap());
+    for x in [r.mean_q, r.mean_mc, r.rmse, r.correlation, r.mean_q_spread] {
+        assert!(x.is_finite(), "{r:?}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
