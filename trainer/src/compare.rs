@@ -197,8 +197,11 @@ pub fn band(label: &str, runs: &[&Run], window: usize, kind: BandKind) -> Band {
     band_of(label, runs, window, kind, |e| e.mean_episode_reward)
 }
 
+/// A per-episode value of a run's log.
+pub type Metric = fn(&EpisodeRecord) -> f64;
+
 /// [`band`] of any per-episode metric.
-pub fn band_of(label: &str, runs: &[&Run], window: usize, kind: BandKind, metric: fn(&EpisodeRecord) -> f64) -> Band {
+pub fn band_of(label: &str, runs: &[&Run], window: usize, kind: BandKind, metric: Metric) -> Band {
     let curves: Vec<Vec<f64>> =
         runs.iter().map(|r| smooth(&r.log.iter().map(metric).collect::<Vec<_>>(), window)).collect();
     let len = curves.iter().map(Vec::len).min().unwrap_or(0);
@@ -331,14 +334,13 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
     let title = format!("Mean episode reward (moving average of {} episodes; {})", opts.window, opts.band.describe());
     files.extend(plot::curves(&out.join("rewards"), &title, "mean episode reward", &curves)?);
     // Score alone hides crashes: the cargo and the collisions, per episode.
-    let metrics: [(&str, &str, fn(&EpisodeRecord) -> f64); 3] = [
+    let metrics: [(&str, &str, Metric); 3] = [
         ("small", "small cargo per episode", |e| e.small as f64),
         ("big", "big cargo per episode", |e| e.big as f64),
         ("collisions", "collisions per episode", |e| e.collisions as f64),
     ];
     for (stem, y, metric) in metrics {
-        let bands: Vec<Band> =
-            labels.iter().map(|l| band_of(l, &group(l), opts.window, opts.band, metric)).collect();
+        let bands: Vec<Band> = labels.iter().map(|l| band_of(l, &group(l), opts.window, opts.band, metric)).collect();
         let title = format!("{y} (moving average of {} episodes; {})", opts.window, opts.band.describe());
         files.extend(plot::curves(&out.join(stem), &title, y, &bands)?);
     }

@@ -3,10 +3,10 @@
 //! the PyTorch MADDPG port the paper's authors used.
 //!
 //! One [`Ddpg::update`]:
-//! 1. critics: `MSE(Q_i(x, a), r_i + discount Q'_i(x', a'))` (the
-//!    transition's discount: gamma, or gamma^m for an m-step return) with a'_j the
-//!    argmax of target actor j; each critic's gradient norm clipped at 0.5;
-//!    Adam.
+//! 1. critics: `MSE(Q_i(x, a), r_i + discount Q'_i(x', a'))`, the
+//!    transition's discount being gamma (gamma^m for an m-step return), with
+//!    a'_j the argmax of target actor j; each critic's gradient norm clipped
+//!    at 0.5; Adam.
 //! 2. actors: `-mean Q_i(x, a)` where agent i's own action is its Gumbel
 //!    sample (straight-through) and, for MADDPG, every other agent's is the
 //!    argmax of its current actor; plus 1e-3 mean(logits^2); each actor

@@ -243,7 +243,13 @@ struct Units {
 /// fixed, in the critic's units: blocks of n decisions, each block's
 /// discounted reward sum normalised as the buffer does, and `-alpha log
 /// pi(a')` at every bootstrap point, weighted as the targets weight them.
-fn soft_return(probe: &Probe, actors: &[fmaac_core::nn::Actor], p: &Protocol, u: &Units, seed: u64) -> Result<Vec<f64>> {
+fn soft_return(
+    probe: &Probe,
+    actors: &[fmaac_core::nn::Actor],
+    p: &Protocol,
+    u: &Units,
+    seed: u64,
+) -> Result<Vec<f64>> {
     let mut env = probe.env.clone();
     let agents = probe.actions.len();
     let (gamma, n_step) = (p.gamma as f64, p.n_step.max(1));

@@ -218,9 +218,9 @@ impl Maac {
             )
             .init();
         let actor_optim = AdamConfig::new().with_epsilon(1e-8).init();
-        let temperature = hyper
-            .target_entropy
-            .map(|_| (Temperature::new(1.0 / hyper.reward_scale, &device), AdamConfig::new().with_epsilon(1e-8).init()));
+        let temperature = hyper.target_entropy.map(|_| {
+            (Temperature::new(1.0 / hyper.reward_scale, &device), AdamConfig::new().with_epsilon(1e-8).init())
+        });
         Ok(Self {
             obs_dim: layout.len(),
             hyper,
@@ -256,10 +256,9 @@ impl Learner for Maac {
 
     fn restore(&mut self, state: &LearnerState) -> Result<()> {
         let temperature = match &self.temperature {
-            Some((t, optim)) => Some((
-                snapshot::load(t.clone(), state.module(TEMPERATURE)?)?,
-                state.optimizer(optim, TEMPERATURE)?,
-            )),
+            Some((t, optim)) => {
+                Some((snapshot::load(t.clone(), state.module(TEMPERATURE)?)?, state.optimizer(optim, TEMPERATURE)?))
+            }
             None => None,
         };
         self.nets.restore(state)?;

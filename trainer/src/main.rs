@@ -789,18 +789,36 @@ fn main() -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&file.meta)?);
         }
         Command::Diagnose { run, episodes, states, rollouts, seed, json } => {
-            let opts = fmaac_trainer::diagnose::DiagnoseOptions { episodes, states_per_episode: states, rollouts, seed };
+            let opts =
+                fmaac_trainer::diagnose::DiagnoseOptions { episodes, states_per_episode: states, rollouts, seed };
             let r = fmaac_trainer::fpenv::with_flushed_denormals(|| {
                 fmaac_trainer::diagnose::diagnose(&run, &opts, &burn::tensor::Device::flex())
             })?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
-                println!("critic of {} after {} episodes, on {} (state, UAV) samples", run.display(), r.episodes_trained, r.samples.len());
-                println!("  returns over {} decisions, alpha {:.4}, reward normaliser mean {:.3} std {:.3}", r.horizon, r.alpha, r.reward_mean, r.reward_std);
-                println!("  mean Q {:.3}   mean Monte-Carlo return {:.3}   bias (Q - MC) {:+.3}", r.mean_q, r.mean_mc, r.bias);
-                println!("  RMSE {:.3}   correlation {:.3}   spread of the returns {:.3}", r.rmse, r.correlation, r.mc_spread);
-                println!("  noise of a return estimate (mean s.e.) {:.3}   spread of Q over a UAV's 7 actions {:.3}", r.mean_mc_se, r.mean_q_spread);
+                println!(
+                    "critic of {} after {} episodes, on {} (state, UAV) samples",
+                    run.display(),
+                    r.episodes_trained,
+                    r.samples.len()
+                );
+                println!(
+                    "  returns over {} decisions, alpha {:.4}, reward normaliser mean {:.3} std {:.3}",
+                    r.horizon, r.alpha, r.reward_mean, r.reward_std
+                );
+                println!(
+                    "  mean Q {:.3}   mean Monte-Carlo return {:.3}   bias (Q - MC) {:+.3}",
+                    r.mean_q, r.mean_mc, r.bias
+                );
+                println!(
+                    "  RMSE {:.3}   correlation {:.3}   spread of the returns {:.3}",
+                    r.rmse, r.correlation, r.mc_spread
+                );
+                println!(
+                    "  noise of a return estimate (mean s.e.) {:.3}   spread of Q over a UAV's 7 actions {:.3}",
+                    r.mean_mc_se, r.mean_q_spread
+                );
             }
         }
     }

@@ -163,7 +163,13 @@ mod tests {
     fn push(buf: &mut ReplayBuffer, t: usize) {
         let obs: Vec<f32> = (0..6).map(|k| (t * 100 + k) as f32).collect();
         let next: Vec<f32> = obs.iter().map(|x| x + 0.5).collect();
-        buf.push(&obs, &[t as u8 % 7, (t as u8 + 1) % 7], &[t as f32, t as f32 + 10.0], &next, if t % 4 == 3 { 0.0 } else { 0.9 });
+        buf.push(
+            &obs,
+            &[t as u8 % 7, (t as u8 + 1) % 7],
+            &[t as f32, t as f32 + 10.0],
+            &next,
+            if t % 4 == 3 { 0.0 } else { 0.9 },
+        );
     }
 
     #[test]

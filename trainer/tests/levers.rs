@@ -25,7 +25,11 @@ fn small_run(tag: &str, edit: impl FnOnce(&mut TrainConfig)) -> (std::path::Path
 }
 
 fn log(d: &std::path::Path) -> Vec<EpisodeRecord> {
-    std::fs::read_to_string(d.join("metrics.jsonl")).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    std::fs::read_to_string(d.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
 }
 
 /// With parameter sharing the policy file holds one actor, says how many

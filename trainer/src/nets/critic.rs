@@ -274,9 +274,12 @@ mod tests {
         assert_eq!(critic.state_encoder.agents(), 1);
         let obs = Tensor::<3>::random([3, 4, 6], Distribution::Default, &device);
         let q = critic.forward(obs.clone(), one_hot(4, &[0, 1, 2], &device)).q;
-        let swap = |t: Tensor<3>| Tensor::cat(vec![t.clone().narrow(0, 1, 1), t.clone().narrow(0, 0, 1), t.narrow(0, 2, 1)], 0);
+        let swap = |t: Tensor<3>| {
+            Tensor::cat(vec![t.clone().narrow(0, 1, 1), t.clone().narrow(0, 0, 1), t.narrow(0, 2, 1)], 0)
+        };
         let swapped = critic.forward(swap(obs), one_hot(4, &[1, 0, 2], &device)).q;
-        let (a, b) = (swap(q).into_data().try_to_vec::<f32>().unwrap(), swapped.into_data().try_to_vec::<f32>().unwrap());
+        let (a, b) =
+            (swap(q).into_data().try_to_vec::<f32>().unwrap(), swapped.into_data().try_to_vec::<f32>().unwrap());
         for (x, y) in a.iter().zip(&b) {
             assert!((x - y).abs() < 1e-5, "{x} vs {y}");
         }
@@ -301,7 +304,8 @@ mod tests {
         let device = Device::flex();
         device.seed(9);
         let fraction = |mode| {
-            let shape = CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode, shared: false };
+            let shape =
+                CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode, shared: false };
             let critic = AttentionCritic::init(shape, &device);
             let obs = Tensor::<3>::random([5, 16, 84], Distribution::Normal(0.0, 1.0), &device);
             nonzero_fraction(critic.forward(obs, one_hot(16, &[0, 1, 2, 3, 4], &device)).dissimilarity.unwrap())

@@ -291,7 +291,7 @@ mod tests {
             obs.push(by_hand.observations().to_vec());
             let actions: Vec<Action> =
                 ready[j].1.actions.iter().map(|&a| Action::from_index(a as usize).unwrap()).collect();
-            let mut sum = vec![0.0f32; 3];
+            let mut sum = [0.0f32; 3];
             for _ in 0..*hold {
                 by_hand.step(&actions).unwrap();
                 sum.iter_mut().zip(by_hand.rewards()).for_each(|(s, r)| *s += r);
@@ -306,9 +306,9 @@ mod tests {
             assert_eq!(t.obs, obs[j], "transition {j} starts at decision {j}");
             assert_eq!(t.next_obs, obs[j + m], "and bootstraps {m} decisions later");
             assert!((t.discount - 0.9f32.powi(m as i32)).abs() < 1e-6, "{j}: {}", t.discount);
-            for u in 0..3 {
+            for (u, got) in t.rewards.iter().enumerate() {
                 let want: f32 = (0..m).map(|i| 0.9f32.powi(i as i32) * rewards[j + i][u]).sum();
-                assert!((t.rewards[u] - want).abs() < 1e-4, "transition {j}, UAV {u}: {} vs {want}", t.rewards[u]);
+                assert!((got - want).abs() < 1e-4, "transition {j}, UAV {u}: {got} vs {want}");
             }
         }
     }
