@@ -99,6 +99,13 @@ struct TrainArgs {
     /// The learner.
     #[arg(long, value_enum, default_value_t = Algo::Fmaac)]
     algo: Algo,
+    /// The settings every other flag starts from: `paper` (Table 5 and the
+    /// reference code) or `five-uav` (the protocol that first learned the
+    /// 5-UAV scene here: a decision every 5 steps, team reward 0.5, 3-step
+    /// targets, shared parameters, a learned temperature, 4500 episodes;
+    /// see docs/results).
+    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    preset: Preset,
     /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
     /// policy.safetensors [default: runs/ALGO-sSEED].
     #[arg(long)]
@@ -235,10 +242,22 @@ struct TrainArgs {
     env: EnvArgs,
 }
 
+/// Where `train`'s settings start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Preset {
+    /// The paper's protocol.
+    Paper,
+    /// `TrainConfig::five_uav`.
+    FiveUav,
+}
+
 impl TrainArgs {
-    /// The paper's config for the algorithm, with every flag applied.
+    /// The preset's config for the algorithm, with every flag applied.
     fn config(&self) -> Result<TrainConfig> {
-        let mut c = TrainConfig::paper(self.algo);
+        let mut c = match self.preset {
+            Preset::Paper => TrainConfig::paper(self.algo),
+            Preset::FiveUav => TrainConfig::five_uav(self.algo),
+        };
         let mut env = self.env.resolve(self.episode_len)?;
         // Training scales observations (whatever a --config file says)
         // unless told otherwise: the stand-in for the reference's batch norm.

@@ -1,7 +1,8 @@
 //! The policies the playground bundles (`www/policies`): every entry of
 //! the index is a readable policy file, exactly one is the default and it
-//! is F-MAAC's, and each one delivers cargo on the default environment
-//! where random play delivers none.
+//! is F-MAAC's, each one was trained with 5 UAVs, delivers cargo on the
+//! default environment where random play delivers none, and carries big
+//! cargo in pairs.
 
 #![allow(clippy::unwrap_used)]
 
@@ -38,8 +39,17 @@ fn bundled_policies_load_and_deliver() {
         if e.default {
             assert_eq!(file.meta.algorithm, "fmaac", "{}", e.label);
         }
+        assert_eq!(file.meta.env.num_agents, 5, "{} was trained with 5 UAVs", e.label);
+        let period = file.meta.decision_period;
         let cfg = file.adapt_env(cfg.clone());
-        let s = score(&cfg, &mut NeuralPolicy::new(file.actors), file.meta.decision_period);
+        let s = score(&cfg, &mut NeuralPolicy::new(file.actors.clone()), period);
         assert!(s >= 5.0, "{} scored {s} in two episodes", e.label);
+        // Big cargo needs two UAVs together: at least one in the first
+        // five episodes of the paper's protocol (3000 steps, seeds 0-4).
+        let long = EnvConfig { episode_len: 3000, ..cfg };
+        let mut policy = NeuralPolicy::new(file.actors);
+        let big: u32 =
+            (0..5).map(|s| eval::run_episode(&long, &mut policy, ActMode::Greedy, s, period).unwrap().big).sum();
+        assert!(big >= 1, "{} carried no big cargo in five 3000-step episodes", e.label);
     }
 }

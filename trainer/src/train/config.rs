@@ -200,6 +200,36 @@ impl TrainConfig {
         }
     }
 
+    /// The protocol that first learned the five-UAV scene from scratch
+    /// (docs/results, "Learning the five-UAV task"): the paper's networks
+    /// and rates with a decision every 5 steps, team reward mixing 0.5,
+    /// 3-step targets and, for MAAC and F-MAAC, shared parameters and a
+    /// learned temperature (target entropy 1 nat); 4 environments, batch
+    /// 128, an update cycle every 50 decisions, tau 0.01, 4500 episodes
+    /// (30-60 minutes on one core).
+    pub fn five_uav(algo: Algo) -> Self {
+        let mut c = Self {
+            episodes: 4500,
+            envs: 4,
+            steps_per_update: 50,
+            batch: 128,
+            buffer: 300_000,
+            decision_period: 5,
+            n_step: 3,
+            team_reward: 0.5,
+            ..Self::paper(algo)
+        };
+        match &mut c.hyper {
+            Hyper::Maac(h) => {
+                h.tau = 0.01;
+                h.shared = true;
+                h.target_entropy = Some(1.0);
+            }
+            Hyper::Ddpg(h) => h.tau = 0.01,
+        }
+        c
+    }
+
     /// The learner's discount per decision.
     pub fn gamma(&self) -> f64 {
         match &self.hyper {
@@ -346,6 +376,21 @@ mod tests {
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, TrainConfig::paper(Algo::Fmaac));
         assert!(serde_json::from_str::<TrainConfig>(&json.replace("\"batch\"", "\"batchh\"")).is_err());
+    }
+
+    #[test]
+    fn the_five_uav_preset_is_the_paper_with_its_levers() {
+        for algo in [Algo::Maac, Algo::Fmaac, Algo::Maddpg, Algo::Ddpg] {
+            let c = TrainConfig::five_uav(algo);
+            c.validate().unwrap();
+            assert_eq!((c.decision_period, c.n_step, c.team_reward), (5, 3, 0.5));
+            assert_eq!(c.env, TrainConfig::paper(algo).env, "the paper's scene");
+        }
+        let Hyper::Maac(h) = TrainConfig::five_uav(Algo::Fmaac).hyper else {
+            panic!("F-MAAC has MAAC's hyperparameters")
+        };
+        assert!(h.shared && h.target_entropy == Some(1.0) && h.tau == 0.01);
+        assert_eq!(MaacHyper { shared: false, target_entropy: None, tau: 0.001, ..h }, MaacHyper::fmaac());
     }
 
     #[test]
