@@ -130,6 +130,9 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
 
     let p = cfg.protocol();
     let (gamma, k) = (p.gamma as f64, p.decision_period.max(1));
+    if !(gamma > 0.0 && gamma < 1.0) {
+        bail!("diagnose needs a discount in (0, 1) to cut its returns; this run's gamma is {gamma}");
+    }
     let n_step = p.n_step.max(1);
     let horizon = ((0.01f64.ln() / gamma.ln()).ceil() as usize).div_ceil(n_step) * n_step;
     let actors = learner.export_actors()?;
@@ -166,6 +169,9 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
         .flatten()
         .collect();
 
+    if probes.is_empty() {
+        bail!("the run's episodes ({} steps) hold no decision to probe", base.episode_len);
+    }
     // The critic's values at the probes, as one batch.
     let b = probes.len();
     let d = probes[0].obs.len() / agents;
