@@ -137,7 +137,10 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
     let horizon = ((0.01f64.ln() / gamma.ln()).ceil() as usize).div_ceil(n_step) * n_step;
     let actors = learner.export_actors()?;
     let base = cfg.env.clone();
-    let long = fmaac_core::EnvConfig { episode_len: base.episode_len + (horizon as u32 + 1) * k, ..base.clone() };
+    // Long enough for the last probe's returns; a horizon past the env's
+    // limit is refused by `Env::new` with the reason.
+    let tail = u32::try_from(horizon).unwrap_or(u32::MAX).saturating_add(1).saturating_mul(k);
+    let long = fmaac_core::EnvConfig { episode_len: base.episode_len.saturating_add(tail), ..base.clone() };
     let agents = base.num_agents;
 
     // States: evenly spread over each episode's decisions.
