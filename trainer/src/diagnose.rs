@@ -26,6 +26,7 @@ use fmaac_core::{ActMode, Action, Env, EnvRng, NeuralPolicy, Policy};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::stats::mean_std;
 use crate::train::config::TrainConfig;
 use crate::train::rollout::{Protocol, derive_seed};
 use crate::train::{EpisodeRecord, checkpoint::Checkpoint, new_learner};
@@ -207,19 +208,19 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
         for i in 0..agents {
             let row = &q[(i * b + j) * Action::COUNT..(i * b + j + 1) * Action::COUNT];
             let per: Vec<f64> = rs.iter().map(|r| r[i]).collect();
-            let (mc, sd) = mean_std(&per);
+            let (mc, sd) = mean_std(per.iter().copied());
             samples.push(Sample {
                 q: row[pr.actions[i] as usize] as f64,
                 mc,
                 mc_se: sd / (per.len() as f64).sqrt(),
-                q_spread: mean_std(&row.iter().map(|&v| v as f64).collect::<Vec<_>>()).1,
+                q_spread: mean_std(row.iter().map(|&v| v as f64)).1,
             });
         }
     }
     let qs: Vec<f64> = samples.iter().map(|s| s.q).collect();
     let mcs: Vec<f64> = samples.iter().map(|s| s.mc).collect();
-    let (mean_q, sq) = mean_std(&qs);
-    let (mean_mc, smc) = mean_std(&mcs);
+    let (mean_q, sq) = mean_std(qs.iter().copied());
+    let (mean_mc, smc) = mean_std(mcs.iter().copied());
     let cov = qs.iter().zip(&mcs).map(|(a, b)| (a - mean_q) * (b - mean_mc)).sum::<f64>() / qs.len() as f64;
     let m = |f: fn(&Sample) -> f64| samples.iter().map(f).sum::<f64>() / samples.len() as f64;
     Ok(DiagnoseReport {
@@ -317,21 +318,9 @@ fn normaliser(dir: &Path) -> Result<(f64, f64)> {
     }
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    (mean, (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn mean_and_population_std() {
-        let (m, s) = mean_std(&[1.0, 3.0]);
-        assert_eq!((m, s), (2.0, 1.0));
-    }
 
     /// The soft return against its definition written out: with n = 2,
     /// `sum_b gamma^2b ((r_2b + gamma r_2b+1 - mu) / sigma) - alpha sum_b>=1

@@ -362,7 +362,7 @@ impl Learner for Maac {
         let probs = lp_plain.clone().exp();
         let entropy = -to_vec((probs.clone() * lp_plain.clone()).sum_dim(2).mean())[0] as f64;
         let adv = advantage(judged.q.clone(), probs, sampled.clone());
-        let advantage_std = std_dev(&to_vec(adv.clone()));
+        let advantage_std = crate::stats::mean_std(to_vec(adv.clone()).into_iter().map(f64::from)).1;
         let weight = (lp_plain * sampled.clone()).sum_dim(2).mul_scalar(alpha) - adv;
         let chosen = (log_pi * sampled.autodiff()).sum_dim(2);
         // Per agent: mean over the batch of each term, summed over agents.
@@ -398,13 +398,6 @@ impl Learner for Maac {
             advantage_std: Some(advantage_std),
         }
     }
-}
-
-/// The population standard deviation of `v`.
-fn std_dev(v: &[f32]) -> f64 {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().map(|&x| x as f64).sum::<f64>() / n;
-    (v.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / n).sqrt()
 }
 
 /// Mean entropy of the attention rows, over heads, samples and agents.

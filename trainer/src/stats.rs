@@ -50,9 +50,24 @@ impl Summary {
     }
 }
 
+/// Mean and population standard deviation (n, not n - 1) of `v`: the
+/// spread of a whole batch or sample set, where [`Summary`] estimates a
+/// population from a few seeds. (0, 0) for no values.
+pub fn mean_std(v: impl ExactSizeIterator<Item = f64> + Clone) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let mean = v.clone().sum::<f64>() / n;
+    (mean, (v.map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mean_and_population_std() {
+        assert_eq!(mean_std([1.0, 3.0].into_iter()), (2.0, 1.0));
+        assert_eq!(mean_std(std::iter::empty::<f64>()), (0.0, 0.0));
+    }
 
     #[test]
     fn hand_computed_summary() {
