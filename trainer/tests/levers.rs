@@ -34,7 +34,8 @@ fn log(d: &std::path::Path) -> Vec<EpisodeRecord> {
 
 /// With parameter sharing the policy file holds one actor, says how many
 /// UAVs trained it, and drives teams of 1, 5 and 12 (RADAR slots set by
-/// `adapt`), every UAV by the same actor.
+/// `adapt`), every UAV by the same actor. The actions are sampled: a
+/// barely trained greedy actor may hover, which says nothing about sharing.
 #[test]
 fn a_shared_run_writes_one_actor_that_drives_any_team() {
     let (d, _) = small_run("shared", |c| {
@@ -53,7 +54,7 @@ fn a_shared_run_writes_one_actor_that_drives_any_team() {
     for uavs in [1, 5, 12] {
         let cfg = policy.adapt(EnvConfig { num_agents: uavs, episode_len: 100, ..EnvConfig::default() }).unwrap();
         let mut p = NeuralPolicy::new(file.actors.clone());
-        let r = eval::run_episode(&cfg, &mut p, ActMode::Greedy, 3, 1).unwrap();
+        let r = eval::run_episode(&cfg, &mut p, ActMode::Sample, 3, 1).unwrap();
         assert!(r.movement > 0.0, "{uavs} UAVs fly");
         assert_eq!(p.actors().len(), 1);
     }
