@@ -151,6 +151,7 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     lever(cfg.decision_period > 1, format!("k{}", cfg.decision_period));
     lever(cfg.n_step > 1, format!("n{}", cfg.n_step));
     lever(cfg.team_reward > 0.0, format!("team{}", cfg.team_reward));
+    lever(cfg.collision_penalty > 0.0, format!("crash{}", cfg.collision_penalty));
     if let Hyper::Maac(h) = &cfg.hyper {
         lever(h.shared, "shared".into());
         lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));

@@ -284,7 +284,7 @@ fn soft_return(
         rewards.fill(0.0);
         for _ in 0..p.decision_period.max(1) {
             env.step(&actions)?;
-            rewards.iter_mut().zip(env.rewards()).for_each(|(s, r)| *s += r);
+            p.pay(&env, &mut rewards);
         }
         p.mix(&mut rewards);
         for (b, r) in block.iter_mut().zip(&rewards) {
@@ -337,7 +337,7 @@ mod tests {
         let mut env = Env::new(cfg).unwrap();
         env.reset(9);
         let probe = Probe { obs: env.observations().to_vec(), env, actions: vec![Action::Up, Action::Forward] };
-        let p = Protocol { decision_period: 3, n_step: 2, team_reward: 0.25, gamma: 0.9 };
+        let p = Protocol { decision_period: 3, n_step: 2, team_reward: 0.25, collision_penalty: 5.0, gamma: 0.9 };
         let u = Units { alpha: 0.3, reward_mean: 0.2, reward_std: 2.0, horizon: 8 };
         let got = soft_return(&probe, &actors, &p, &u, 5).unwrap();
 
@@ -354,7 +354,7 @@ mod tests {
             let mut sum = [0.0f32; 2];
             for _ in 0..3 {
                 env.step(&actions).unwrap();
-                sum.iter_mut().zip(env.rewards()).for_each(|(s, x)| *s += x);
+                p.pay(&env, &mut sum);
             }
             p.mix(&mut sum);
             r.push(sum.map(|x| x as f64));

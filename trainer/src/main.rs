@@ -216,6 +216,10 @@ struct TrainArgs {
     /// [default: 0, individual rewards].
     #[arg(long, value_name = "W")]
     team_reward: Option<f64>,
+    /// A training-only charge per collision, on top of the env's -10;
+    /// evaluation still scores the env's own rewards [default: 0].
+    #[arg(long, value_name = "C")]
+    collision_penalty: Option<f64>,
     /// Parameter sharing (MAAC, F-MAAC): one actor for every UAV (its
     /// policy file drives any team size) and the critic's per-agent parts
     /// shared.
@@ -324,6 +328,7 @@ impl TrainArgs {
         set!(decision_period <- decision_period);
         set!(n_step <- n_step);
         set!(team_reward <- team_reward);
+        set!(collision_penalty <- collision_penalty);
         c.validate()?;
         Ok(c)
     }

@@ -147,6 +147,12 @@ pub struct TrainConfig {
     /// paper's individual rewards). Metrics still report the env's own.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub team_reward: f64,
+    /// A training-only charge per contact that begins, on top of the env's
+    /// -10 (0: the paper's rewards). Learned policies that rush cargo accept
+    /// a -10 contact for a +40 delivery; this prices crashes above it.
+    /// Metrics and evaluation still count the env's own rewards.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub collision_penalty: f64,
 }
 
 fn one() -> u32 {
@@ -197,6 +203,7 @@ impl TrainConfig {
             decision_period: 1,
             n_step: 1,
             team_reward: 0.0,
+            collision_penalty: 0.0,
         }
     }
 
@@ -244,6 +251,7 @@ impl TrainConfig {
             decision_period: self.decision_period,
             n_step: self.n_step,
             team_reward: self.team_reward as f32,
+            collision_penalty: self.collision_penalty as f32,
             gamma: self.gamma() as f32,
         }
     }
@@ -304,6 +312,9 @@ impl TrainConfig {
         }
         if !(0.0..=1.0).contains(&self.team_reward) {
             bail!("team_reward must be in [0, 1], got {}", self.team_reward);
+        }
+        if !(0.0..=1000.0).contains(&self.collision_penalty) {
+            bail!("collision_penalty must be between 0 and 1000, got {}", self.collision_penalty);
         }
         match (&self.hyper, self.algo) {
             (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
@@ -370,7 +381,7 @@ mod tests {
             assert_eq!(back, c);
         }
         let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
-        for field in ["decision_period", "n_step", "team_reward"] {
+        for field in ["decision_period", "n_step", "team_reward", "collision_penalty"] {
             assert!(!json.contains(field), "the paper's protocol writes no {field}");
         }
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
@@ -395,17 +406,25 @@ mod tests {
 
     #[test]
     fn the_five_uav_levers_are_checked_and_recorded() {
-        let mut c = TrainConfig { decision_period: 5, n_step: 3, team_reward: 0.5, ..TrainConfig::paper(Algo::Fmaac) };
+        let mut c = TrainConfig {
+            decision_period: 5,
+            n_step: 3,
+            team_reward: 0.5,
+            collision_penalty: 30.0,
+            ..TrainConfig::paper(Algo::Fmaac)
+        };
         c.validate().unwrap();
         let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
         assert_eq!(back, c);
         assert_ne!(c.fingerprint(), TrainConfig::paper(Algo::Fmaac).fingerprint());
         let p = c.protocol();
-        assert_eq!((p.decision_period, p.n_step, p.team_reward, p.gamma), (5, 3, 0.5, 0.99));
+        assert_eq!((p.decision_period, p.n_step, p.team_reward, p.collision_penalty, p.gamma), (5, 3, 0.5, 30.0, 0.99));
         for (bad, field) in [
             (TrainConfig { decision_period: 0, ..c.clone() }, "decision_period"),
             (TrainConfig { n_step: 0, ..c.clone() }, "n_step"),
             (TrainConfig { team_reward: 1.5, ..c.clone() }, "team_reward"),
+            (TrainConfig { collision_penalty: -1.0, ..c.clone() }, "collision_penalty"),
+            (TrainConfig { collision_penalty: f64::NAN, ..c.clone() }, "collision_penalty"),
             (TrainConfig { envs: 4, guide_envs: 1, ..c.clone() }, "guide_envs"),
         ] {
             assert!(bad.validate().unwrap_err().to_string().contains(field), "{field}");

@@ -58,17 +58,38 @@ pub struct Protocol {
     pub n_step: usize,
     /// Team reward mixing w: each UAV is paid `(1 - w) r_i + w mean_j r_j`.
     pub team_reward: f32,
+    /// A training-only charge per contact that begins, on top of the env's
+    /// own -10 (0: the paper's rewards).
+    pub collision_penalty: f32,
     /// The learner's discount per decision.
     pub gamma: f32,
 }
 
 impl Default for Protocol {
     fn default() -> Self {
-        Self { decision_period: 1, n_step: 1, team_reward: 0.0, gamma: 0.99 }
+        Self { decision_period: 1, n_step: 1, team_reward: 0.0, collision_penalty: 0.0, gamma: 0.99 }
     }
 }
 
 impl Protocol {
+    /// Adds the step `env` just took to each UAV's running reward: the
+    /// env's reward, less the extra collision charge for each contact the
+    /// UAV began. Rollouts and `diagnose` both pay through here.
+    pub fn pay(&self, env: &Env, sum: &mut [f32]) {
+        for (s, r) in sum.iter_mut().zip(env.rewards()) {
+            *s += r;
+        }
+        if self.collision_penalty != 0.0 {
+            for e in env.events() {
+                if let fmaac_core::Event::Collision { uav, .. } = *e {
+                    if let Some(s) = sum.get_mut(uav) {
+                        *s -= self.collision_penalty;
+                    }
+                }
+            }
+        }
+    }
+
     /// Each UAV's reward mixed with the team's mean, in place.
     pub fn mix(&self, rewards: &mut [f32]) {
         if self.team_reward == 0.0 || rewards.is_empty() {
@@ -136,9 +157,7 @@ impl Slot {
         let mut steps = 0;
         while steps < p.decision_period.max(1) && !self.env.is_done() {
             self.env.step(&self.actions)?;
-            for (sum, r) in d.rewards.iter_mut().zip(self.env.rewards()) {
-                *sum += r;
-            }
+            p.pay(&self.env, &mut d.rewards);
             steps += 1;
         }
         p.mix(&mut d.rewards);
@@ -269,7 +288,7 @@ mod tests {
         let actors = crate::nets::actor::ActorBank::init(fmaac_core::nn::ActorArch::maac(), layout, 1, &device)
             .to_core()
             .unwrap();
-        let protocol = Protocol { decision_period: 5, n_step: 3, team_reward: 0.5, gamma: 0.9 };
+        let protocol = Protocol { decision_period: 5, n_step: 3, team_reward: 0.5, gamma: 0.9, ..Protocol::default() };
         let mut r = Rollouts::new(&cfg, 1, actors, protocol).unwrap();
         r.reset(4, 0, 0);
         let mut by_hand = r.slots[0].env.clone();
@@ -311,6 +330,44 @@ mod tests {
                 assert!((got - want).abs() < 1e-4, "transition {j}, UAV {u}: {got} vs {want}");
             }
         }
+    }
+
+    /// The extra charge lands on the UAV that began a contact, once per
+    /// contact, and nothing changes without it.
+    #[test]
+    fn the_collision_penalty_charges_each_contact_once() {
+        let cfg = EnvConfig { num_agents: 3, num_buildings: 0, max_small: 0, max_big: 0, ..EnvConfig::default() };
+        let mut env = Env::new(cfg).unwrap();
+        env.reset(0);
+        // UAVs 0 and 1 face each other 1.2 m apart; UAV 2 flies alone.
+        let w = env.world_mut_for_tests();
+        for (u, x) in [(0, 0.0), (1, 1.2), (2, 6.0)] {
+            w.uavs[u].position = fmaac_core::math::Vec3::new(x, 8.0, 0.0);
+            w.uavs[u].velocity = fmaac_core::math::Vec3::ZERO;
+        }
+        env.refresh_for_tests();
+        let charged = Protocol { collision_penalty: 30.0, ..Protocol::default() };
+        let (mut contacts, mut steps) = ([0u32; 3], 0);
+        let actions = [Action::Right, Action::Left, Action::Forward];
+        while steps < 40 {
+            env.step(&actions).unwrap();
+            let (mut plain, mut extra) = ([0.0f32; 3], [0.0f32; 3]);
+            Protocol::default().pay(&env, &mut plain);
+            charged.pay(&env, &mut extra);
+            assert_eq!(plain, env.rewards());
+            for u in 0..3 {
+                let began = env
+                    .events()
+                    .iter()
+                    .filter(|e| matches!(e, fmaac_core::Event::Collision { uav, .. } if *uav == u))
+                    .count() as u32;
+                contacts[u] += began;
+                assert!((plain[u] - extra[u] - 30.0 * began as f32).abs() < 1e-4, "UAV {u} at step {steps}");
+            }
+            steps += 1;
+        }
+        // Pressed together, the pair's contact is charged once each.
+        assert_eq!(contacts, [1, 1, 0]);
     }
 
     #[test]
