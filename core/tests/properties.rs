@@ -45,6 +45,7 @@ proptest! {
         env.reset(seed);
         let n = cfg.num_agents;
         let mut path = 0.0f64;
+        let (low, high) = fmaac_core::sensors::bounds(env.layout(), &fmaac_core::sensors::Scale::for_config(&cfg));
         let mut chunks = actions.chunks_exact(n);
         for chunk in chunks.by_ref() {
             if env.is_done() {
@@ -54,6 +55,10 @@ proptest! {
             let acts: Vec<Action> = chunk.iter().map(|&a| Action::from_index(a).unwrap()).collect();
             let step = env.step(&acts).expect("valid step");
             prop_assert!(step.observations.iter().all(|x| x.is_finite()), "observation not finite");
+            for (i, x) in step.observations.iter().enumerate() {
+                let j = i % low.len();
+                prop_assert!(low[j] <= *x && *x <= high[j], "float {} = {} outside [{}, {}]", j, x, low[j], high[j]);
+            }
             prop_assert!(step.rewards.iter().all(|x| x.is_finite()), "reward not finite");
             prop_assert!(env.world().cargo_conserved(), "cargo not conserved: {:?}", env.world().counts);
             path += env.world().uavs.iter().zip(&before).map(|(u, b)| length(u.position - *b) as f64).sum::<f64>();

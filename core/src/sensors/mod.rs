@@ -1,11 +1,13 @@
 //! The three sensors of a UAV and the layout of its observation vector.
 
+mod bounds;
 mod ins;
 mod layout;
 mod radar;
 mod raycast;
 mod view;
 
+pub use bounds::bounds;
 pub use layout::{INS_LEN, ObsLayout, RADAR_FIXED_LEN, RADAR_SLOT_LEN, RAYCAST_LEN, Span};
 pub use raycast::{RAY_DIRECTIONS, RayHit, cast_ray};
 pub use view::{Neighbour, ObsView, Ray};
