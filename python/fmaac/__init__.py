@@ -1,0 +1,45 @@
+"""fmaac: the F-MAAC paper's multi-UAV cargo delivery environment, from Rust.
+
+- :func:`parallel_env` - a PettingZoo ``ParallelEnv`` (agents ``uav_0`` ...).
+- :class:`VecEnv` - many environments stepped together with the GIL released,
+  NumPy arrays ``(E, N, D)`` written in place, Gymnasium's next-step autoreset.
+- :class:`Env` - one environment, arrays in and out.
+- :class:`Policy` - a policy file written by ``trainer`` (``Policy.load``),
+  :class:`HeuristicPolicy` (the scripted planner) and :class:`RandomPolicy`.
+
+Errors on bad input are :class:`ConfigError` and :class:`PolicyFileError`
+(both ``ValueError``), or ``ValueError`` for wrong actions.
+"""
+
+from fmaac._fmaac import (
+    NUM_ACTIONS,
+    ConfigError,
+    Env,
+    HeuristicPolicy,
+    Policy,
+    PolicyFileError,
+    RandomPolicy,
+    build_info,
+)
+from fmaac.pettingzoo_env import ParallelEnv, parallel_env
+from fmaac.vector import VecEnv
+
+#: The actions' names, by index.
+ACTIONS = ("hover", "forward", "backward", "right", "left", "up", "down")
+
+__version__ = build_info()["version"]
+
+__all__ = [
+    "ACTIONS",
+    "NUM_ACTIONS",
+    "ConfigError",
+    "Env",
+    "HeuristicPolicy",
+    "ParallelEnv",
+    "Policy",
+    "PolicyFileError",
+    "RandomPolicy",
+    "VecEnv",
+    "build_info",
+    "parallel_env",
+]
