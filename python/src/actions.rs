@@ -41,6 +41,14 @@ pub fn read(actions: &Bound<'_, PyAny>, shape: &[usize], what: &[&str], out: &mu
     }
     let view = array.readonly();
     let values = view.as_array();
+    let fits = |a: i64| (0..Action::COUNT as i64).contains(&a);
+    if let Some(flat) = values.as_slice().filter(|f| f.iter().all(|&a| fits(a))) {
+        // The common case: a contiguous array of valid actions.
+        for (slot, &a) in out.iter_mut().zip(flat) {
+            *slot = Action::ALL[a as usize];
+        }
+        return Ok(());
+    }
     for (i, (slot, &a)) in out.iter_mut().zip(values.iter()).enumerate() {
         *slot = usize::try_from(a).ok().and_then(Action::from_index).ok_or_else(|| {
             PyValueError::new_err(format!("action {a} at {} is not one of {NAMES}", position(i, shape, what)))

@@ -17,10 +17,7 @@ pub fn from_py(config: Option<&Bound<'_, PyAny>>, overrides: Option<&Bound<'_, P
     let mut fields = Map::new();
     if let Some(c) = config.filter(|c| !c.is_none()) {
         let dict = c.cast::<PyDict>().map_err(|_| {
-            ConfigError::new_err(format!(
-                "config must be a dict of EnvConfig fields (or None), got {}",
-                type_name(c)
-            ))
+            ConfigError::new_err(format!("config must be a dict of EnvConfig fields (or None), got {}", type_name(c)))
         })?;
         read_into(dict, &mut fields)?;
     }
@@ -54,8 +51,9 @@ fn read_into(dict: &Bound<'_, PyDict>, fields: &mut Map<String, Value>) -> PyRes
         let key: String = k
             .extract()
             .map_err(|_| ConfigError::new_err(format!("config keys must be strings, got {}", type_name(&k))))?;
-        let value = scalar(&v)
-            .ok_or_else(|| ConfigError::new_err(format!("config field `{key}`: unsupported value of type {}", type_name(&v))))?;
+        let value = scalar(&v).ok_or_else(|| {
+            ConfigError::new_err(format!("config field `{key}`: unsupported value of type {}", type_name(&v)))
+        })?;
         fields.insert(key, value);
     }
     Ok(())

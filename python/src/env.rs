@@ -81,7 +81,8 @@ impl Env {
     /// The last step's events (pick-ups, deliveries, drops, collisions) as
     /// dicts with a `type` key, in the order they happened.
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = serde_json::to_value(self.env.events()).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        let v = serde_json::to_value(self.env.events())
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
         convert::json_to_py(py, &v)
     }
 

@@ -102,8 +102,7 @@ impl Policy {
     fn load(path: std::path::PathBuf, seed: u64) -> PyResult<Self> {
         let bytes = std::fs::read(&path)?;
         Self::from_file(
-            PolicyFile::from_bytes(&bytes)
-                .map_err(|e| PolicyFileError::new_err(format!("{}: {e}", path.display())))?,
+            PolicyFile::from_bytes(&bytes).map_err(|e| PolicyFileError::new_err(format!("{}: {e}", path.display())))?,
             seed,
         )
     }

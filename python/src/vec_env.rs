@@ -157,30 +157,41 @@ impl VecEnv {
         let trunc_flat = trunc_rw.as_slice_mut().map_err(slice_err)?;
         let d = obs_flat.len() / e;
         let (base, acts, slots) = (self.seed, &self.actions, &mut self.slots);
+        // One contiguous block of environments per thread: at a few
+        // microseconds per env step, finer tasks cost more than they balance.
+        let block = e.div_ceil(self.pool.current_num_threads());
         let failed = py.detach(|| {
             self.pool.install(|| {
                 slots
-                    .par_iter_mut()
-                    .zip(obs_flat.par_chunks_mut(d))
-                    .zip(rew_flat.par_chunks_mut(n))
-                    .zip(trunc_flat.par_iter_mut())
-                    .zip(acts.par_chunks(n))
+                    .par_chunks_mut(block)
+                    .zip(obs_flat.par_chunks_mut(block * d))
+                    .zip(rew_flat.par_chunks_mut(block * n))
+                    .zip(trunc_flat.par_chunks_mut(block))
+                    .zip(acts.par_chunks(block * n))
                     .enumerate()
-                    .with_min_len(4)
-                    .map(|(i, ((((s, o), r), t), a))| {
-                        if s.pending_reset {
-                            s.episode += 1;
-                            s.pending_reset = false;
-                            o.copy_from_slice(s.env.reset(episode_seed(base, i as u64, s.episode, e as u64)));
-                            r.fill(0.0);
-                            *t = false;
-                            return Ok(());
+                    .map(|(b, ((((slots, obs), rew), trunc), acts))| {
+                        let envs = slots
+                            .iter_mut()
+                            .zip(obs.chunks_mut(d))
+                            .zip(rew.chunks_mut(n))
+                            .zip(trunc)
+                            .zip(acts.chunks(n));
+                        for (j, ((((s, o), r), t), a)) in envs.enumerate() {
+                            let i = (b * block + j) as u64;
+                            if s.pending_reset {
+                                s.episode += 1;
+                                s.pending_reset = false;
+                                o.copy_from_slice(s.env.reset(episode_seed(base, i, s.episode, e as u64)));
+                                r.fill(0.0);
+                                *t = false;
+                                continue;
+                            }
+                            let step = s.env.step(a).map_err(|err| format!("env {i}: {err}"))?;
+                            o.copy_from_slice(step.observations);
+                            r.copy_from_slice(step.rewards);
+                            *t = step.done;
+                            s.pending_reset = step.done;
                         }
-                        let step = s.env.step(a).map_err(|err| format!("env {i}: {err}"))?;
-                        o.copy_from_slice(step.observations);
-                        r.copy_from_slice(step.rewards);
-                        *t = step.done;
-                        s.pending_reset = step.done;
                         Ok(())
                     })
                     .find_any(|r: &Result<(), String>| r.is_err())
@@ -235,10 +246,8 @@ impl VecEnv {
     /// Lowest and highest value of each observation float, `(D,)` float32
     /// each.
     fn obs_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
-        let (low, high) = fmaac_core::sensors::bounds(
-            self.slots[0].env.layout(),
-            &fmaac_core::sensors::Scale::for_config(&self.cfg),
-        );
+        let (low, high) =
+            fmaac_core::sensors::bounds(self.slots[0].env.layout(), &fmaac_core::sensors::Scale::for_config(&self.cfg));
         (PyArray1::from_vec(py, low), PyArray1::from_vec(py, high))
     }
 
