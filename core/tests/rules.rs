@@ -285,3 +285,157 @@ fn scaled_observations_divide_by_half_map_and_top_speed() {
     let ins = &env.observation(0).unwrap()[27..36];
     assert_eq!(&ins[..6], &[0.5, 1.0, -1.0, 1.0, 0.0, -0.5]);
 }
+
+// Rules a review found no test pinned: each test below fails if its rule
+// is changed as the comment says.
+
+/// A UAV pressed against a building that is then touched by another UAV is
+/// charged for the second contact too (not only for its first obstacle).
+#[test]
+fn a_second_obstacle_touched_during_a_contact_is_charged_too() {
+    let cfg = EnvConfig { num_agents: 2, num_buildings: 1, max_small: 0, max_big: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    let b: Building = env.world().buildings[0];
+    let (x, y, face) = (b.aabb.center().x, b.aabb.center().y, b.aabb.min.z);
+    // UAV 0 already touches the face; UAV 1 flies at it from 1.2 m aside.
+    place(&mut env, 0, Vec3::new(x, y, face - 0.42));
+    place(&mut env, 1, Vec3::new(x + 1.2, y, face - 0.42));
+    let mut charged = Vec::new();
+    for t in 0..30 {
+        let (r, ev) = step(&mut env, &[Action::Forward, Action::Left]);
+        for e in ev {
+            charged.push((t, e, r.clone()));
+        }
+    }
+    let of = |u: usize| charged.iter().filter(|(_, e, _)| matches!(e, Event::Collision { uav, .. } if *uav == u)).count();
+    assert_eq!((of(0), of(1)), (1, 1), "{charged:?}");
+    let (_, e, r) = &charged[0];
+    assert!(matches!(e, Event::Collision { uav: 0, with: Obstacle::Uav(1) }), "{charged:?}");
+    assert!(r[0] < -9.0, "UAV 0 pays -10 for it: {r:?}");
+    assert!(b.aabb.distance_squared(env.world().uavs[0].position) <= 0.44 * 0.44, "still at the wall");
+}
+
+/// `max_small` small cargo are spawned, not one more.
+#[test]
+fn exactly_max_small_small_cargo_spawn() {
+    let cfg = EnvConfig { num_agents: 2, num_buildings: 0, max_small: 2, max_big: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    env.reset(5);
+    assert_eq!(env.world().counts.spawned_small, 1);
+    for u in 0..2 {
+        let cube = cargo_pos(&env, CargoKind::Small);
+        place(&mut env, u, cube + Vec3::new(0.0, 0.25 + 0.42, 0.0));
+        let acts = if u == 0 { [H, Action::Up] } else { [Action::Up, H] };
+        let (_, ev) = step(&mut env, &acts);
+        assert!(ev.iter().any(|e| matches!(e, Event::SmallPickedUp { uav, .. } if *uav == u)), "{ev:?}");
+        // The carrier climbs away so the next pick-up is the other UAV's.
+        for _ in 0..40 {
+            step(&mut env, &[Action::Up, Action::Up]);
+        }
+    }
+    assert_eq!(env.world().counts.spawned_small, 2, "the second pick-up spawns no third");
+    assert!(env.world().cargo.iter().all(|c| c.carrier != Carrier::Waiting), "nothing waits");
+}
+
+/// Rays stopped by cargo or by another UAV read [0, 0, fraction], never
+/// "building".
+#[test]
+fn rays_tell_cargo_and_uavs_from_buildings() {
+    let cfg = EnvConfig { num_agents: 2, num_buildings: 0, max_big: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    let cube = cargo_pos(&env, CargoKind::Small);
+    // 2 m behind (-z of) the small cube, at its height; UAV 1 2 m to the +x.
+    let me = Vec3::new(cube.x, 0.45, cube.z - 2.0);
+    place(&mut env, 0, me);
+    place(&mut env, 1, me + Vec3::new(2.0, 0.0, 0.0));
+    let obs = env.observation(0).unwrap();
+    let to_cube = (2.0 - 0.25 - 0.195) / RAY_LENGTH;
+    assert_eq!(obs[0..2], [0.0, 0.0], "ray 0 (+z) meets the cube");
+    assert!((obs[2] - to_cube).abs() < 1e-6, "{} vs {to_cube}", obs[2]);
+    let to_uav = (2.0 - 0.42 - 0.195) / RAY_LENGTH;
+    assert_eq!(obs[9..11], [0.0, 0.0], "ray 3 (+x) meets UAV 1");
+    assert!((obs[11] - to_uav).abs() < 1e-5, "{} vs {to_uav}", obs[11]);
+}
+
+/// A UAV flying 0.1 m above a roof still sees the building: the cast
+/// sphere (radius 0.195) clips the roof's edge.
+#[test]
+fn rays_see_a_building_from_just_above_its_roof() {
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 1, max_small: 0, max_big: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    let b = env.world().buildings[0].aabb;
+    place(&mut env, 0, Vec3::new(b.center().x, b.max.y + 0.1, b.min.z - 1.5));
+    let obs = env.observation(0).unwrap();
+    // The sphere touches the edge when sqrt(dz^2 + 0.1^2) = 0.195.
+    let expected = (1.5 - (0.195f32 * 0.195 - 0.01).sqrt()) / RAY_LENGTH;
+    assert_eq!(obs[0..2], [1.0, 0.0]);
+    assert!((obs[2] - expected).abs() < 1e-5, "{} vs {expected}", obs[2]);
+    place(&mut env, 0, Vec3::new(b.center().x, b.max.y + 0.2, b.min.z - 1.5));
+    assert_eq!(env.observation(0).unwrap()[0..3], [0.0, 1.0, 1.0], "0.2 m above, it passes over");
+}
+
+/// In the scaled view RADAR distances are divided by the map diagonal,
+/// positions by half the map side.
+#[test]
+fn scaled_radar_divides_distances_by_the_diagonal() {
+    let cfg = EnvConfig { num_agents: 2, obs_scaling: fmaac_core::ObsScaling::Scaled, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    place(&mut env, 0, Vec3::new(0.0, 5.0, 0.0));
+    place(&mut env, 1, Vec3::new(3.0, 5.0, 0.0));
+    let l = *env.layout();
+    let radar = &env.observation(0).unwrap()[l.radar.range()];
+    let diagonal = 13.0 * std::f32::consts::SQRT_2;
+    assert_eq!(&radar[0..3], &[3.0 / 6.5, 5.0 / 6.5, 0.0]);
+    assert!((radar[3] - 3.0 / diagonal).abs() < 1e-6, "{} vs {}", radar[3], 3.0 / diagonal);
+    let w = env.world();
+    let hub = (distance(w.big_hub.position, Vec3::new(0.0, 5.0, 0.0)) / diagonal, radar[7 + 6]);
+    assert!((hub.0 - hub.1).abs() < 1e-6, "big hub distance {hub:?}");
+}
+
+/// RADAR's fixed part: the big hub's distance, then the small hub's, and
+/// the nearest waiting cube only within 15 m.
+#[test]
+fn radar_reads_hub_distances_in_order_and_cargo_within_15_m() {
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 0, max_big: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    let cube = cargo_pos(&env, CargoKind::Small);
+    let at = |env: &mut Env, p: Vec3| {
+        place(env, 0, p);
+        let l = *env.layout();
+        env.observation(0).unwrap()[l.radar.range()].to_vec()
+    };
+    let me = cube + Vec3::new(0.0, 2.0, 12.0);
+    let radar = at(&mut env, me);
+    let w = env.world();
+    let (big, small) = (distance(me, w.big_hub.position), distance(me, w.small_hub.position));
+    assert!((big - small).abs() > 0.5, "the hubs are at different distances: {big} {small}");
+    assert!((radar[6] - big).abs() < 1e-5 && (radar[7] - small).abs() < 1e-5, "{:?}", &radar[6..8]);
+    // Floats 8-10 the nearest big cube (none), 11-13 the small one, then
+    // their distances.
+    assert_eq!(&radar[8..11], &[0.0; 3]);
+    assert_eq!(&radar[11..14], &[cube.x, cube.y, cube.z], "12 m away: in range");
+    assert!((radar[15] - distance(me, cube)).abs() < 1e-5);
+    let radar = at(&mut env, cube + Vec3::new(0.0, 2.0, 15.5));
+    assert_eq!(&radar[11..14], &[0.0; 3], "15.6 m away: out of range");
+    assert_eq!(radar[15], 0.0);
+}
+
+/// The driving target: the nearest available cube when holding nothing,
+/// the held cube's destination when carrying.
+#[test]
+fn the_driving_target_is_the_nearest_cube_then_the_destination() {
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    let (small, big) = (cargo_pos(&env, CargoKind::Small), cargo_pos(&env, CargoKind::Big));
+    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0).unwrap();
+    place(&mut env, 0, big + Vec3::new(0.0, 3.0, 0.0));
+    assert_eq!(target(&env), big, "over the big cube");
+    place(&mut env, 0, small + Vec3::new(0.0, 3.0, 0.0));
+    assert_eq!(target(&env), small, "over the small cube");
+    place(&mut env, 0, small + Vec3::new(0.0, 0.25 + 0.42, 0.0));
+    let (_, ev) = step(&mut env, &[H]);
+    assert!(matches!(ev[..], [Event::SmallPickedUp { .. }]), "{ev:?}");
+    let held = env.world().uavs[0].holding.unwrap();
+    let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
+    assert_eq!(target(&env), dest, "carrying: the destination, not the cube");
+}
