@@ -109,6 +109,13 @@ pub enum ConfigError {
         /// The rejected value.
         got: Real,
     },
+    /// JSON that is not an object of `EnvConfig` fields: not JSON, not an
+    /// object (serde would read a struct from an array), an unknown field,
+    /// or a value of the wrong type.
+    Json {
+        /// What is wrong, in serde's words.
+        reason: alloc::string::String,
+    },
 }
 
 impl core::fmt::Display for ConfigError {
@@ -134,6 +141,7 @@ impl core::fmt::Display for ConfigError {
             Self::ArenaMargin { got } => {
                 write!(f, "arena_margin must be a finite, non-negative number of metres, got {got}")
             }
+            Self::Json { reason } => write!(f, "invalid config: {reason}"),
         }
     }
 }
@@ -178,6 +186,36 @@ impl EnvConfig {
         Ok(())
     }
 
+    /// A config from JSON: an object whose fields (any subset of
+    /// `EnvConfig`'s; missing ones keep their defaults) are then validated.
+    ///
+    /// # Example
+    /// ```
+    /// use fmaac_core::{ConfigError, EnvConfig};
+    /// assert_eq!(EnvConfig::from_json(r#"{"num_agents": 3}"#).unwrap().num_agents, 3);
+    /// assert!(matches!(EnvConfig::from_json("[]"), Err(ConfigError::Json { .. })));
+    /// ```
+    pub fn from_json(text: &str) -> Result<Self, ConfigError> {
+        let json = |e: serde_json::Error| ConfigError::Json { reason: alloc::format!("{e}") };
+        let value: serde_json::Value = serde_json::from_str(text).map_err(json)?;
+        let kind = match &value {
+            serde_json::Value::Object(_) => None,
+            serde_json::Value::Array(_) => Some("an array"),
+            serde_json::Value::String(_) => Some("a string"),
+            serde_json::Value::Number(_) => Some("a number"),
+            serde_json::Value::Bool(_) => Some("a boolean"),
+            serde_json::Value::Null => Some("null"),
+        };
+        if let Some(kind) = kind {
+            return Err(ConfigError::Json {
+                reason: alloc::format!("a config must be a JSON object of EnvConfig fields, got {kind}"),
+            });
+        }
+        let cfg: Self = serde_json::from_value(value).map_err(json)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
     /// RADAR slots for other UAVs after resolving the default.
     pub fn resolved_radar_slots(&self) -> usize {
         self.radar_slots.unwrap_or(self.num_agents.saturating_sub(1))
@@ -187,6 +225,25 @@ impl EnvConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn json_configs_must_be_objects_of_known_fields() {
+        for (text, says) in [
+            ("[]", "got an array"),
+            ("[5, 13]", "got an array"),
+            ("5", "got a number"),
+            ("null", "got null"),
+            ("{not json", "key must be a string"),
+            (r#"{"num_agent": 3}"#, "unknown field `num_agent`"),
+            (r#"{"num_agents": "3"}"#, "invalid type"),
+        ] {
+            let err = EnvConfig::from_json(text).unwrap_err();
+            assert!(matches!(err, ConfigError::Json { .. }), "{text}: {err:?}");
+            assert!(alloc::format!("{err}").contains(says), "{text}: {err}");
+        }
+        assert_eq!(EnvConfig::from_json(r#"{"num_agents": 0}"#), Err(ConfigError::Agents { got: 0 }));
+        assert_eq!(EnvConfig::from_json("{}"), Ok(EnvConfig::default()));
+    }
 
     #[test]
     fn each_invalid_field_is_named() {

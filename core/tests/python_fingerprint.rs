@@ -41,10 +41,13 @@ fn scenario() -> serde_json::Value {
 #[test]
 fn the_python_fingerprint_matches_the_native_episode() {
     let got = scenario();
+    // Compared as text: serde_json reads floats back exactly only with its
+    // `float_roundtrip` feature, which this crate does not ask for.
+    let text = serde_json::to_string_pretty(&got).unwrap() + "\n";
     if std::env::var_os("FMAAC_PIN_FINGERPRINTS").is_some() {
-        std::fs::write(PINNED, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+        std::fs::write(PINNED, &text).unwrap();
     }
-    let pinned: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(PINNED).unwrap()).unwrap();
-    assert_eq!(got, pinned, "rules or kernels changed: rerun with FMAAC_PIN_FINGERPRINTS=1 if that was intended");
+    let pinned = std::fs::read_to_string(PINNED).unwrap();
+    assert_eq!(text, pinned, "rules or kernels changed: rerun with FMAAC_PIN_FINGERPRINTS=1 if that was intended");
     assert!(got["collisions"].as_u64().unwrap() > 0 && got["movement"].as_f64().unwrap() > 100.0, "{got}");
 }

@@ -307,7 +307,8 @@ fn a_second_obstacle_touched_during_a_contact_is_charged_too() {
             charged.push((t, e, r.clone()));
         }
     }
-    let of = |u: usize| charged.iter().filter(|(_, e, _)| matches!(e, Event::Collision { uav, .. } if *uav == u)).count();
+    let of =
+        |u: usize| charged.iter().filter(|(_, e, _)| matches!(e, Event::Collision { uav, .. } if *uav == u)).count();
     assert_eq!((of(0), of(1)), (1, 1), "{charged:?}");
     let (_, e, r) = &charged[0];
     assert!(matches!(e, Event::Collision { uav: 0, with: Obstacle::Uav(1) }), "{charged:?}");

@@ -63,7 +63,7 @@ impl EnvArgs {
 /// Reads an `EnvConfig` from a JSON file, naming the file in every error.
 pub fn load_config(path: &std::path::Path) -> Result<EnvConfig> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config file {}", path.display()))?;
-    serde_json::from_str(&text)
+    EnvConfig::from_json(&text)
         .with_context(|| format!("config file {} is not a valid environment config", path.display()))
 }
 
@@ -85,6 +85,11 @@ mod tests {
         std::fs::write(&file, r#"{"num_agent": 3}"#).unwrap();
         let err = format!("{:#}", args.resolve(None).unwrap_err());
         assert!(err.contains("env.json") && err.contains("unknown field"), "{err}");
+        // serde alone reads a struct from an array: `[]` would be the
+        // default config.
+        std::fs::write(&file, "[]").unwrap();
+        let err = format!("{:#}", args.resolve(None).unwrap_err());
+        assert!(err.contains("env.json") && err.contains("JSON object"), "{err}");
 
         let bad = EnvArgs { agents: Some(0), ..EnvArgs::default() };
         let err = format!("{:#}", bad.resolve(None).unwrap_err());

@@ -99,12 +99,19 @@ pub fn jobs(exp: Experiment, opts: &ExperimentOptions) -> Vec<Job> {
     jobs
 }
 
+/// Checks every run's config, so nothing is written for an experiment
+/// that cannot run.
+pub fn validate(exp: Experiment, opts: &ExperimentOptions) -> Result<()> {
+    for j in jobs(exp, opts) {
+        j.config.validate().map_err(|e| e.context(format!("run {}", j.dir.display())))?;
+    }
+    Ok(())
+}
+
 /// Trains (or continues) the runs of `exp` and compares them in `opts.out`.
 pub fn run(exp: Experiment, opts: &ExperimentOptions) -> Result<CompareReport> {
+    validate(exp, opts)?;
     let jobs = jobs(exp, opts);
-    for j in &jobs {
-        j.config.validate()?;
-    }
     train_all(&jobs, opts.parallel, opts.progress, &opts.device)?;
     let dirs: Vec<PathBuf> = jobs.into_iter().map(|j| j.dir).collect();
     compare(&dirs, &opts.out, &opts.compare)

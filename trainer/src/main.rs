@@ -803,6 +803,8 @@ fn main() -> Result<()> {
                 device: device_of(&a.device)?,
                 compare: a.flags.options(a.quiet),
             };
+            // The command is recorded only for an experiment that can run.
+            fmaac_trainer::experiment::validate(exp, &opts)?;
             let command: Vec<String> = std::iter::once("trainer".to_string()).chain(std::env::args().skip(1)).collect();
             io::write_atomic(&opts.out.join("command.txt"), format!("{}\n", command.join(" ")).as_bytes())?;
             let report = fmaac_trainer::experiment::run(exp, &opts)?;

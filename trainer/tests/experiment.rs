@@ -66,3 +66,20 @@ fn fig9_at_a_toy_budget_writes_its_figures_and_resumes() {
     }
     std::fs::remove_dir_all(out).ok();
 }
+
+/// An experiment that cannot run says why and writes nothing, not even its
+/// `command.txt`.
+#[test]
+fn an_invalid_experiment_writes_nothing() {
+    let out = std::env::temp_dir().join(format!("fmaac-experiment-invalid-{}", std::process::id()));
+    std::fs::remove_dir_all(&out).ok();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(["experiment", "fig9", "--episodes", "1", "--envs", "5000", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("envs must be at most 1024"), "{err}");
+    assert!(!out.exists(), "nothing written into {}", out.display());
+}

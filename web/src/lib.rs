@@ -98,13 +98,10 @@ fn js_error(e: impl core::fmt::Display) -> JsError {
 
 /// Parses a partial `EnvConfig` (missing fields take the defaults).
 fn parse_config(json: &str) -> Result<EnvConfig, JsError> {
-    let cfg: EnvConfig = if json.trim().is_empty() {
-        EnvConfig::default()
-    } else {
-        serde_json::from_str(json).map_err(|e| js_error(format!("invalid config: {e}")))?
-    };
-    cfg.validate().map_err(js_error)?;
-    Ok(cfg)
+    if json.trim().is_empty() {
+        return Ok(EnvConfig::default());
+    }
+    EnvConfig::from_json(json).map_err(js_error)
 }
 
 #[wasm_bindgen]

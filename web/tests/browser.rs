@@ -62,6 +62,7 @@ fn a_files_decision_period_holds_its_actions() {
 fn bad_input_is_a_js_error_and_changes_nothing() {
     assert!(Playground::new(r#"{"num_agents": 0}"#, 1).is_err());
     assert!(Playground::new("{not json", 1).is_err());
+    assert!(Playground::new("[]", 1).is_err(), "a config is an object, not an array");
     let mut pg = Playground::new("", 1).unwrap();
     pg.step(5);
     assert!(pg.load_policy(b"definitely not a policy").is_err());
