@@ -6,6 +6,7 @@ use fmaac_core::nn::{Activation, Actor, ActorArch, Linear};
 use fmaac_core::policy_file::{EvalSummary, FORMAT_VERSION, PolicyError, PolicyFile, PolicyMeta};
 use fmaac_core::{Env, EnvConfig, EnvRng, NeuralPolicy, ObsLayout, Policy};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use safetensors::tensor::{Dtype, TensorView};
 
 fn random_actor(arch: &ActorArch, layout: ObsLayout, rng: &mut EnvRng) -> Actor {
@@ -304,7 +305,8 @@ fn every_kind_of_bad_file_gets_its_own_clear_error() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    // Fixed seed: the same cases on every run; failures persist beside this file.
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: RngSeed::Fixed(0x0F3A_AC02), ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {

@@ -5,6 +5,7 @@
 use fmaac_core::math::length;
 use fmaac_core::{Action, Env, EnvConfig, ObsScaling};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 fn config() -> impl Strategy<Value = EnvConfig> {
     (
@@ -33,7 +34,10 @@ fn config() -> impl Strategy<Value = EnvConfig> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    // A fixed seed, so CI runs the same cases every time; a failing case is
+    // saved in properties.proptest-regressions (commit it) and run first
+    // from then on.
+    #![proptest_config(ProptestConfig { cases: 96, rng_seed: RngSeed::Fixed(0x0F3A_AC01), ..ProptestConfig::default() })]
 
     #[test]
     fn any_valid_config_and_actions_run_cleanly(
@@ -73,6 +77,31 @@ proptest! {
         prop_assert!(spawned <= cfg.max_small + cfg.max_big);
     }
 
+    /// Any text as a JSON config: a config or a `ConfigError`, never a
+    /// panic; a config it accepts runs.
+    #[test]
+    fn any_text_as_a_json_config_is_a_config_or_an_error(text in ".{0,80}") {
+        if let Ok(cfg) = EnvConfig::from_json(&text) {
+            prop_assert!(Env::new(cfg).is_ok());
+        }
+    }
+
+    /// Objects of the real field names with values of any JSON kind.
+    #[test]
+    fn any_object_of_config_fields_is_a_config_or_an_error(
+        fields in proptest::collection::vec((0usize..11, json_value()), 0..6),
+    ) {
+        const NAMES: [&str; 11] = ["num_agents", "map_size", "num_buildings", "max_small", "max_big", "episode_len",
+            "radar_slots", "obs_scaling", "arena_margin", "motor_cutoff", "nonsense"];
+        let body: Vec<String> = fields.iter().map(|(k, v)| format!("\"{}\": {v}", NAMES[*k])).collect();
+        let text = format!("{{{}}}", body.join(", "));
+        if let Ok(cfg) = EnvConfig::from_json(&text) {
+            let mut env = Env::new(cfg.clone()).expect("a validated config builds");
+            env.reset(1);
+            prop_assert!(env.step(&vec![Action::Up; cfg.num_agents]).is_ok());
+        }
+    }
+
     #[test]
     fn wrong_action_counts_are_refused_without_change(cfg in config(), extra in 1usize..3) {
         let mut env = Env::new(cfg.clone()).unwrap();
@@ -83,6 +112,23 @@ proptest! {
         prop_assert_eq!(env.observations(), &before[..]);
         prop_assert_eq!(env.steps(), 0);
     }
+}
+
+/// A JSON value of any kind, small enough to run: integers (some out of
+/// range), floats, strings, booleans, null, arrays.
+fn json_value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        (-3i64..40).prop_map(|i| i.to_string()),
+        any::<i64>().prop_map(|i| i.to_string()),
+        (-2.0f64..5.0).prop_map(|f| format!("{f:?}")),
+        Just("\"scaled\"".to_string()),
+        Just("\"raw\"".to_string()),
+        "[a-z]{0,6}".prop_map(|s| format!("\"{s}\"")),
+        any::<bool>().prop_map(|b| b.to_string()),
+        Just("null".to_string()),
+        Just("[1, 2]".to_string()),
+        Just("1e999".to_string()),
+    ]
 }
 
 /// Plays `steps` steps with a fixed action pattern and returns every

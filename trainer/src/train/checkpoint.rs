@@ -180,6 +180,33 @@ mod tests {
         assert!(err.contains("not an fmaac checkpoint"), "{err}");
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 256,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x0F3A_AC03),
+            ..Default::default()
+        })]
+
+        /// `--resume` reads whatever is in the folder: damaged checkpoints
+        /// (bytes changed, cut short, or random) are errors, never panics.
+        #[test]
+        fn damaged_checkpoints_are_errors_not_panics(
+            cuts in proptest::collection::vec((proptest::prelude::any::<usize>(), proptest::prelude::any::<u8>()), 0..6),
+            keep in proptest::prelude::any::<usize>(),
+            noise in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300),
+        ) {
+            let good = sample().to_bytes().unwrap();
+            let mut bytes = good.clone();
+            for (at, value) in cuts {
+                let i = at % bytes.len();
+                bytes[i] = value;
+            }
+            bytes.truncate(keep % (bytes.len() + 1));
+            let _ = Checkpoint::from_bytes(&bytes);
+            let _ = Checkpoint::from_bytes(&noise);
+        }
+    }
+
     fn fmaac_trainer_policy_bytes() -> Vec<u8> {
         crate::init::random_policy(fmaac_core::nn::ActorArch::maac(), "maac", fmaac_core::EnvConfig::default(), 1)
             .unwrap()
