@@ -28,7 +28,7 @@ fn the_planner_delivers_both_kinds_and_beats_random_by_far() {
 }
 
 #[test]
-fn the_planner_never_panics_on_odd_configs_and_scalings() {
+fn the_planner_delivers_on_odd_configs_and_scalings() {
     for (agents, map, buildings, scaled) in [(1, 5, 2, false), (2, 13, 3, true), (8, 13, 6, false), (32, 20, 10, true)]
     {
         let cfg = EnvConfig {
@@ -40,6 +40,8 @@ fn the_planner_never_panics_on_odd_configs_and_scalings() {
             ..EnvConfig::default()
         };
         let mut planner = HeuristicPolicy::new(Scale::for_config(&cfg));
-        score(&cfg, &mut planner, 1);
+        let (score, _) = score(&cfg, &mut planner, 1);
+        // It still delivers in each: raw or scaled views, 1 to 32 UAVs.
+        assert!(score >= 1.0, "{agents} UAVs, map {map}, {buildings} buildings, scaled {scaled}: Score {score}");
     }
 }

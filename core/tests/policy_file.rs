@@ -299,9 +299,9 @@ fn every_kind_of_bad_file_gets_its_own_clear_error() {
     assert_eq!(read(&rebuild(&t, &meta)), PolicyError::UnexpectedTensor("actor2.out.bias".into()));
 
     // Every message names the problem.
-    for e in [PolicyError::NotAPolicy, PolicyError::MissingTensor("x".into())] {
-        assert!(!e.to_string().is_empty());
-    }
+    assert!(PolicyError::NotAPolicy.to_string().contains("policy"), "{}", PolicyError::NotAPolicy);
+    let missing = PolicyError::MissingTensor("actor3.out.bias".into()).to_string();
+    assert!(missing.contains("actor3.out.bias"), "{missing}");
 }
 
 proptest! {

@@ -43,7 +43,9 @@ fn bundled_policies_load_and_deliver() {
         let period = file.meta.decision_period;
         let cfg = file.adapt_env(cfg.clone());
         let s = score(&cfg, &mut NeuralPolicy::new(file.actors.clone()), period);
-        assert!(s >= 5.0, "{} scored {s} in two episodes", e.label);
+        // The bundled files score 73 (F-MAAC) and 75 (MAAC) on these two
+        // episodes, the planner 37.5: half of theirs is a regression.
+        assert!(s >= 36.0, "{} scored {s} in two episodes", e.label);
         // Big cargo needs two UAVs together: at least one in the first
         // five episodes of the paper's protocol (3000 steps, seeds 0-4).
         let long = EnvConfig { episode_len: 3000, ..cfg };
