@@ -22,4 +22,5 @@ pub mod nets;
 pub mod plot;
 pub mod replay;
 pub mod stats;
+pub mod summarize;
 pub mod train;

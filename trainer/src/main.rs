@@ -92,6 +92,21 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Summarise runs' training from their metrics.jsonl: episodes,
+    /// updates, wall time, when they first delivered, and their last
+    /// episodes' small and big cargo, collisions and reward (a markdown
+    /// table, the one in docs/results).
+    Summarize {
+        /// Run folders.
+        #[arg(required = true)]
+        runs: Vec<std::path::PathBuf>,
+        /// Episodes at the end of each run to average.
+        #[arg(long, default_value_t = 200)]
+        last: usize,
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(clap::Args, Debug)]
@@ -813,6 +828,14 @@ fn main() -> Result<()> {
         Command::Inspect { policy } => {
             let file = io::read_policy(&policy)?;
             println!("{}", serde_json::to_string_pretty(&file.meta)?);
+        }
+        Command::Summarize { runs, last, json } => {
+            let rows = runs.iter().map(|r| fmaac_trainer::summarize::summarize(r, last)).collect::<Result<Vec<_>>>()?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&rows)?);
+            } else {
+                print!("{}", fmaac_trainer::summarize::markdown(&rows));
+            }
         }
         Command::Diagnose { run, episodes, states, rollouts, seed, json } => {
             let opts =
