@@ -51,8 +51,10 @@ pub struct EnvConfig {
     /// **Deviation**, off by default: clamp UAVs horizontally to the map
     /// square grown by this margin (metres). The original has no walls.
     pub arena_margin: Option<Real>,
-    /// The original's motor cut-off: after a collision faster than 10 m/s
-    /// the UAV ignores its inputs and sinks until it chooses "up".
+    /// The original's motor cut-off: after a contact whose relative speed
+    /// exceeds 10 m/s the UAV ignores its inputs and sinks until it chooses
+    /// "up". One UAV flies at most about 8.8 m/s, so a building contact
+    /// never trips it; two UAVs closing head-on (up to 14 m/s) do.
     pub motor_cutoff: bool,
 }
 

@@ -5,7 +5,7 @@ use alloc::vec::Vec;
 
 use crate::action::Action;
 use crate::cargo;
-use crate::collision::{self, ContactTracker};
+use crate::collision::{self, ContactTracker, Obstacle};
 use crate::config::{ConfigError, EnvConfig};
 use crate::driving::DrivingReward;
 use crate::event::Event;
@@ -180,11 +180,12 @@ impl Env {
     /// Resolves contacts and charges the ones that begin this step.
     fn collide(&mut self) {
         let cutoff = self.cfg.motor_cutoff;
-        // Impact speed is the speed before the push-out removes it.
-        let mut impact = [0.0 as Real; crate::config::MAX_AGENTS];
+        // The impact is judged on the velocities before the push-out
+        // removes them.
+        let mut before = [Vec3::ZERO; crate::config::MAX_AGENTS];
         if cutoff {
-            for (s, u) in impact.iter_mut().zip(&self.world.uavs) {
-                *s = length(u.velocity);
+            for (v, u) in before.iter_mut().zip(&self.world.uavs) {
+                *v = u.velocity;
             }
         }
         collision::resolve(&mut self.world.uavs, &self.world.buildings, self.arena);
@@ -194,11 +195,18 @@ impl Env {
             events.push(Event::Collision { uav: u, with });
         });
         if cutoff {
+            // The original's rule: the contact's relative speed (Unity's
+            // `relativeVelocity.magnitude`) above 10 m/s. A building stands
+            // still, so only UAVs closing on each other reach it.
             for e in events.iter() {
-                if let Event::Collision { uav, .. } = *e
-                    && impact[uav] > MOTOR_CUTOFF_SPEED
-                {
-                    uavs[uav].motor_off = true;
+                if let Event::Collision { uav, with } = *e {
+                    let other = match with {
+                        Obstacle::Uav(j) => before[j],
+                        Obstacle::Building(_) => Vec3::ZERO,
+                    };
+                    if length(before[uav] - other) > MOTOR_CUTOFF_SPEED {
+                        uavs[uav].motor_off = true;
+                    }
                 }
             }
         }

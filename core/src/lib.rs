@@ -18,7 +18,9 @@
 //! ## Deviations from the original
 //! Each is documented where it is implemented:
 //! - hubs always on distinct cells ([`layout`]);
-//! - UAV spawn points redrawn while they overlap ([`layout`]);
+//! - UAV spawn points redrawn while they overlap, and if bounded redraws
+//!   fail, taken from a 0.85 m lattice in the spawn box, then stacked above
+//!   it ([`layout`]);
 //! - an optional arena bound, off by default ([`EnvConfig::arena_margin`]);
 //! - the driving reward pays for this step's motion and restarts when the
 //!   target changes ([`driving`]);
@@ -26,7 +28,14 @@
 //!   distance with its own range ([`sensors`]);
 //! - geometry is closed-form rather than a physics engine ([`geometry`]):
 //!   the hanging cargo is not a physical body, and overlaps are resolved in
-//!   one pass per step ([`collision`]).
+//!   one pass per step ([`collision`]);
+//! - waiting cargo is not a physical body either: a UAV that cannot take
+//!   it (it already holds cargo) flies through the cube, uncharged
+//!   ([`cargo`]);
+//! - one new cube of each kind waits at a time, but a pair that separates
+//!   sends its big cube back to the hub even if the next one already waits
+//!   there: then two big cubes wait side by side until one is taken
+//!   ([`cargo`]).
 //!
 //! # Example
 //! ```

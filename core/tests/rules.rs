@@ -440,3 +440,75 @@ fn the_driving_target_is_the_nearest_cube_then_the_destination() {
     let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
     assert_eq!(target(&env), dest, "carrying: the destination, not the cube");
 }
+
+/// The motor cut-off (when enabled) trips on a contact's relative speed
+/// above 10 m/s: two UAVs meeting head-on at 7 m/s each (14 m/s) lose their
+/// motors and sink until they choose "up"; one UAV at 7 m/s into a
+/// building (7 m/s) keeps flying; with the option off nothing trips.
+#[test]
+fn the_motor_cut_off_trips_on_the_relative_speed_of_a_contact() {
+    for cutoff in [true, false] {
+        let cfg = EnvConfig {
+            num_agents: 3,
+            num_buildings: 1,
+            max_small: 0,
+            max_big: 0,
+            motor_cutoff: cutoff,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(cfg).unwrap();
+        let b = env.world().buildings[0].aabb;
+        let w = env.world_mut_for_tests();
+        // UAVs 0 and 1 3 m apart high above everything, at full speed
+        // toward each other; UAV 2 at full speed toward the building's face.
+        w.uavs[0].position = Vec3::new(-1.5, 9.0, 8.0);
+        w.uavs[1].position = Vec3::new(1.5, 9.0, 8.0);
+        w.uavs[0].velocity = Vec3::new(7.0, 0.0, 0.0);
+        w.uavs[1].velocity = Vec3::new(-7.0, 0.0, 0.0);
+        w.uavs[2].position = Vec3::new(b.center().x, b.center().y, b.min.z - 1.5);
+        w.uavs[2].velocity = Vec3::new(0.0, 0.0, 7.0);
+        env.refresh_for_tests();
+        let mut hits = [false; 3];
+        for _ in 0..40 {
+            let (_, ev) = step(&mut env, &[Action::Right, Action::Left, Action::Forward]);
+            for e in ev {
+                if let Event::Collision { uav, .. } = e {
+                    hits[uav] = true;
+                }
+            }
+        }
+        assert_eq!(hits, [true; 3], "every UAV made contact");
+        let off: Vec<bool> = env.world().uavs.iter().map(|u| u.motor_off).collect();
+        assert_eq!(off, [cutoff, cutoff, false], "cutoff {cutoff}");
+        if cutoff {
+            let y = env.world().uavs[0].position.y;
+            step(&mut env, &[Action::Right, Action::Left, H]);
+            assert!(env.world().uavs[0].position.y < y, "a cut motor sinks");
+            step(&mut env, &[Action::Up, Action::Up, H]);
+            assert!(!env.world().uavs[0].motor_off && !env.world().uavs[1].motor_off, "until up");
+        }
+    }
+}
+
+/// A waiting cube is not an obstacle: a UAV that already holds cargo flies
+/// through the big cube on its hub, with no contact charged and no pick-up.
+#[test]
+fn a_holder_flies_through_a_waiting_cube() {
+    let cfg = EnvConfig { num_agents: 1, num_buildings: 0, ..EnvConfig::default() };
+    let mut env = Env::new(cfg).unwrap();
+    let small = cargo_pos(&env, CargoKind::Small);
+    place(&mut env, 0, small + Vec3::new(0.0, 0.25 + 0.42, 0.0));
+    step(&mut env, &[H]);
+    assert!(env.world().uavs[0].holding.is_some());
+    let big = cargo_pos(&env, CargoKind::Big);
+    // Level with the cube's centre, 2 m on its -x side, flying +x through it.
+    place(&mut env, 0, Vec3::new(big.x - 2.0, 1.0, big.z));
+    let mut events = Vec::new();
+    for _ in 0..40 {
+        events.extend(step(&mut env, &[Action::Right]).1);
+    }
+    assert!(env.world().uavs[0].position.x > big.x + 1.0, "through and past it");
+    let touched = |e: &Event| matches!(e, Event::Collision { .. } | Event::BigFirstHolder { .. });
+    assert!(!events.iter().any(touched), "{events:?}");
+    assert_eq!(cargo_pos(&env, CargoKind::Big), big);
+}
