@@ -10,7 +10,7 @@ here schedules anything: Ray does.
 From the command line (``python -m fmaac.tune --help``)::
 
     python -m fmaac.tune fig9 --address auto --seeds 1,2,3 --episodes 2000
-    python -m fmaac.tune sweep --sweep sweep.json --address auto --asha
+    python -m fmaac.tune --sweep sweep.json --address auto --asha
 
 From Python: :func:`experiment_trials` / :func:`sweep_trials` make the
 trials, :func:`run_trials` runs them.

@@ -1,7 +1,7 @@
 """``python -m fmaac.tune``: the paper's experiments and flag sweeps on Ray.
 
     python -m fmaac.tune fig9 --address auto --seeds 1,2,3 --episodes 2000
-    python -m fmaac.tune sweep --sweep sweep.json --address auto --asha
+    python -m fmaac.tune --sweep sweep.json --address auto --asha
 
 Every (learner, seed) or sweep point is a Tune trial running one ``trainer
 train``; afterwards ``trainer experiment`` (for fig9, fig10, table7) or
@@ -33,7 +33,9 @@ def parse_seeds(text: str) -> list[int]:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m fmaac.tune", description=__doc__.split("\n\n")[0])
-    p.add_argument("what", choices=[*EXPERIMENTS, "sweep"], help="a paper experiment, or a sweep (--sweep FILE)")
+    p.add_argument(
+        "what", nargs="?", choices=[*EXPERIMENTS, "sweep"], help="a paper experiment, or `sweep` (implied by --sweep FILE)"
+    )
     p.add_argument("--address", help="Ray cluster address (`auto` to join the running cluster) [default: start a local Ray]")
     p.add_argument("--trainer", help="the trainer binary [default: $FMAAC_TRAINER, or `trainer` on PATH]")
     p.add_argument("--out", type=pathlib.Path, help="run folders and results [default: runs/<what>]; on a cluster, a shared folder")
@@ -58,7 +60,12 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    p = parser()
+    args = p.parse_args(argv)
+    if args.what is None:
+        if args.sweep is None:
+            p.error("name an experiment (fig9, fig10, table7) or give --sweep FILE")
+        args.what = "sweep"
     try:
         trainer = find_trainer(args.trainer)
         out = (args.out or pathlib.Path("runs") / args.what).resolve()
