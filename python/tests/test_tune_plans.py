@@ -54,6 +54,6 @@ def test_the_command_refuses_bad_input_before_starting_ray(tmp_path, capsys):
     assert main(["--sweep", str(bad), "--trainer", "/bin/true"]) == 2
     assert "not valid JSON" in capsys.readouterr().err
     assert main(["fig9", "--trainer", str(tmp_path / "missing")]) == 2
-    assert "no trainer binary" in capsys.readouterr().err
+    assert "no trainer binary at" in capsys.readouterr().err, "a --trainer that is not there is not replaced"
     with pytest.raises(SystemExit):
         main([])

@@ -31,9 +31,13 @@ CONFIG = "config.json"
 
 
 def find_trainer(given: str | None = None) -> str:
-    """The ``trainer`` binary: ``given``, ``$FMAAC_TRAINER``, or ``trainer``
-    on PATH."""
-    for candidate in (given, os.environ.get("FMAAC_TRAINER"), shutil.which("trainer")):
+    """The ``trainer`` binary: ``given`` (only it, when given),
+    ``$FMAAC_TRAINER``, or ``trainer`` on PATH."""
+    if given is not None:
+        if not os.access(given, os.X_OK):
+            raise FileNotFoundError(f"no trainer binary at {given} (--trainer)")
+        return os.path.abspath(given)
+    for candidate in (os.environ.get("FMAAC_TRAINER"), shutil.which("trainer")):
         if candidate and os.access(candidate, os.X_OK):
             return os.path.abspath(candidate)
     raise FileNotFoundError(
