@@ -379,6 +379,9 @@ async function main() {
     const steps = state.paused ? (state.stepOnce ? 1 : 0) : Number($('speed').value);
     state.stepOnce = false;
     if (steps > 0) pg.step(steps);
+    const policyError = pg.policy_error();
+    if (policyError && policyError !== state.policyError) showError(policyError);
+    state.policyError = policyError;
     const t1 = performance.now();
     if (view) {
       copyFrame(view, pg, memory);

@@ -33,6 +33,17 @@ impl Action {
         Self::ALL.get(index).copied()
     }
 
+    /// The action's name in lower case (`hover`, `forward`, ...), as the
+    /// command line spells it.
+    pub fn name(self) -> &'static str {
+        ["hover", "forward", "backward", "right", "left", "up", "down"][self as usize]
+    }
+
+    /// The action named `name` (any case), if it is one.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|a| a.name().eq_ignore_ascii_case(name))
+    }
+
     /// Commanded direction per axis: (x, y, z), each in {-1, 0, +1}.
     pub fn input(self) -> [i8; 3] {
         match self {
@@ -58,5 +69,10 @@ mod tests {
             assert_eq!(*a as usize, i);
         }
         assert_eq!(Action::from_index(7), None);
+        for a in Action::ALL {
+            assert_eq!(Action::from_name(a.name()), Some(a));
+            assert_eq!(Action::from_name(&a.name().to_uppercase()), Some(a));
+        }
+        assert_eq!(Action::from_name("sideways"), None);
     }
 }

@@ -45,3 +45,25 @@ fn the_planner_delivers_on_odd_configs_and_scalings() {
         assert!(score >= 1.0, "{agents} UAVs, map {map}, {buildings} buildings, scaled {scaled}: Score {score}");
     }
 }
+
+/// Observations shorter (or longer) than whole rows of the layout are an
+/// error, where the planner once left the actions as they were.
+#[test]
+fn the_planner_refuses_observations_that_are_not_whole_rows() {
+    use fmaac_core::{ActError, Action};
+    let cfg = EnvConfig::default();
+    let mut env = Env::new(cfg.clone()).unwrap();
+    env.reset(1);
+    let layout = *env.layout();
+    let obs = env.observations();
+    let mut planner = HeuristicPolicy::new(Scale::for_config(&cfg));
+    let mut probs = vec![0.0; 5 * Action::COUNT];
+    let mut actions = [Action::Up; 5];
+    for cut in [1, layout.len() - 1, layout.len() + 1] {
+        let short = &obs[..obs.len() - cut];
+        let got = planner.act(short, &layout, ActMode::Greedy, &mut EnvRng::new(1), &mut probs, &mut actions);
+        assert!(matches!(got, Err(ActError::Batch { .. })), "{cut}: {got:?}");
+        assert_eq!(actions, [Action::Up; 5], "no action changed");
+    }
+    planner.act(obs, &layout, ActMode::Greedy, &mut EnvRng::new(1), &mut probs, &mut actions).unwrap();
+}

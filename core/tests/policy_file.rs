@@ -102,7 +102,7 @@ fn more_uavs_than_actors_reuse_them_round_robin() {
     let row = &observations(2)[..layout.len()];
     let batch: Vec<f32> = (0..5).flat_map(|_| row.iter().copied()).collect();
     let mut probs = vec![0.0; 5 * 7];
-    NeuralPolicy::new(p.actors.clone()).probabilities(&batch, &layout, &mut probs);
+    NeuralPolicy::new(p.actors.clone()).probabilities(&batch, &layout, &mut probs).unwrap();
     assert_eq!(probs[0..7], probs[14..21], "UAV 2 uses actor 0");
     assert_eq!(probs[7..14], probs[21..28], "UAV 3 uses actor 1");
     assert_ne!(probs[0..7], probs[7..14]);
@@ -113,6 +113,38 @@ fn more_uavs_than_actors_reuse_them_round_robin() {
     let cfg = EnvConfig { num_agents: 8, ..EnvConfig::default() };
     assert!(matches!(p.check_env(&cfg), Err(PolicyError::Incompatible(_))));
     assert_eq!(p.check_env(&p.adapt_env(cfg)), Ok(()));
+}
+
+/// Weights that pass validation but overflow on real observations give
+/// logits that are not numbers: an error that names the actor, never a
+/// silent Hover or Down.
+#[test]
+fn logits_that_are_not_numbers_name_their_actor() {
+    use fmaac_core::{ActError, ActMode, Action};
+    for arch in [small_fusion(), small_mlp()] {
+        let mut p = policy(arch, 2, 3);
+        let a = &p.actors[1];
+        // The action head's weights at the largest float: its sum over the
+        // hidden features overflows. (Hidden layers would not show it: their
+        // activation maps NaN and -inf to 0.)
+        let mut layers = a.layers().to_vec();
+        if let Some(head) = layers.last_mut() {
+            head.weight.fill(f32::MAX);
+        }
+        p.actors[1] = Actor::new(a.arch().clone(), *a.layout(), layers).unwrap();
+        let p = PolicyFile::from_bytes(&p.to_bytes().unwrap()).expect("finite weights pass validation");
+        let layout = p.meta.layout;
+        let batch = observations(2)[..2 * layout.len()].to_vec();
+        let mut policy = NeuralPolicy::new(p.actors.clone());
+        let mut probs = vec![0.0; 2 * Action::COUNT];
+        let want = Err(ActError::NotANumber { uav: 1, actor: Some(1) });
+        assert_eq!(policy.probabilities(&batch, &layout, &mut probs), want);
+        let mut actions = [Action::Up; 2];
+        let got = policy.act(&batch, &layout, ActMode::Sample, &mut EnvRng::new(1), &mut probs, &mut actions);
+        assert_eq!(got, want);
+        assert_eq!(actions, [Action::Up; 2], "no action was chosen");
+        assert!(got.unwrap_err().to_string().contains("actor 1"));
+    }
 }
 
 /// A decision period travels in the file; k = 1 (and files from before the
@@ -141,10 +173,10 @@ fn the_decision_period_is_recorded_and_checked() {
 /// the held actions are what the env steps with.
 #[test]
 fn play_decides_every_period_and_holds_in_between() {
-    use fmaac_core::{ActMode, Action, ObsLayout as Layout};
+    use fmaac_core::{ActError, ActMode, Action, ObsLayout as Layout};
     struct Counting(usize);
     impl Policy for Counting {
-        fn probabilities(&mut self, _obs: &[f32], _layout: &Layout, out: &mut [f32]) {
+        fn probabilities(&mut self, _obs: &[f32], _layout: &Layout, out: &mut [f32]) -> Result<(), ActError> {
             self.0 += 1;
             out.fill(0.0);
             // Up at odd decisions, Down at even ones.
@@ -152,6 +184,7 @@ fn play_decides_every_period_and_holds_in_between() {
             for p in out.chunks_exact_mut(Action::COUNT) {
                 p[a as usize] = 1.0;
             }
+            Ok(())
         }
     }
     let cfg = EnvConfig { num_agents: 2, episode_len: 23, ..EnvConfig::default() };

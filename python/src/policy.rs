@@ -49,7 +49,7 @@ fn batch<'py>(
     match mode {
         None => {
             for (o, p) in flat.chunks_exact(n * d).zip(probs.chunks_exact_mut(n * Action::COUNT)) {
-                policy.probabilities(o, &layout, p);
+                policy.probabilities(o, &layout, p).map_err(|e| PyValueError::new_err(e.to_string()))?;
             }
             let mut out = shape.clone();
             out[shape.len() - 1] = Action::COUNT;
@@ -60,7 +60,7 @@ fn batch<'py>(
             for ((o, p), a) in
                 flat.chunks_exact(n * d).zip(probs.chunks_exact_mut(n * Action::COUNT)).zip(actions.chunks_exact_mut(n))
             {
-                policy.act(o, &layout, mode, rng, p, a);
+                policy.act(o, &layout, mode, rng, p, a).map_err(|e| PyValueError::new_err(e.to_string()))?;
             }
             let ints: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
             Ok(PyArray1::from_vec(py, ints).reshape(&shape[..shape.len() - 1])?.into_any())

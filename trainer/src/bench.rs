@@ -41,7 +41,7 @@ pub fn env(cfg: &EnvConfig, steps: u64) -> Result<EnvBench> {
                 episode += 1;
                 env.reset(episode);
             }
-            policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
+            policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions)?;
             let s = env.step(&actions)?;
             checksum += s.rewards[0] as f64 + s.observations[s.observations.len() - 1] as f64;
         }
@@ -176,7 +176,10 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
                 p.copy_from_slice(&v);
             }
         }));
-        kernel.push(round(&mut |obs, p| policy.probabilities(obs, &layout, p)));
+        kernel.push(round(&mut |obs, p| {
+            // The pool's rows are whole observations of this layout.
+            let _ = policy.probabilities(obs, &layout, p);
+        }));
         baseline.push(round(&mut |obs, p| {
             for (u, (row, out)) in obs.chunks_exact(layout.len()).zip(p.chunks_exact_mut(7)).enumerate() {
                 naive_logits(&actors[u], row, out);
@@ -239,7 +242,7 @@ pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<c
             env.reset(episode);
         }
         let before = env.observations().to_vec();
-        RandomPolicy.act(&before, &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
+        RandomPolicy.act(&before, &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions)?;
         let indices: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
         let s = env.step(&actions)?;
         // The paper's MAAC discount; the benchmark times updates, not values.

@@ -151,7 +151,14 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     lever(cfg.decision_period > 1, format!("k{}", cfg.decision_period));
     lever(cfg.n_step > 1, format!("n{}", cfg.n_step));
     lever(cfg.team_reward > 0.0, format!("team{}", cfg.team_reward));
-    lever(cfg.collision_penalty > 0.0, format!("crash{}", cfg.collision_penalty));
+    lever(
+        cfg.collision_penalty > 0.0,
+        match (cfg.collision_penalty_from, cfg.collision_penalty_ramp) {
+            (0, 0) => format!("crash{}", cfg.collision_penalty),
+            (from, 0) => format!("crash{}@{from}", cfg.collision_penalty),
+            (from, ramp) => format!("crash{}@{from}+{ramp}", cfg.collision_penalty),
+        },
+    );
     if let Hyper::Maac(h) = &cfg.hyper {
         lever(h.shared, "shared".into());
         lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));

@@ -158,7 +158,7 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
             let mut out = Vec::new();
             for d in 0..decisions {
                 let (before, obs) = (env.clone(), env.observations().to_vec());
-                policy.act(&obs, env.layout(), ActMode::Sample, &mut rng, &mut probs, &mut actions);
+                policy.act(&obs, env.layout(), ActMode::Sample, &mut rng, &mut probs, &mut actions)?;
                 if d % every == every / 2 && out.len() < opts.states_per_episode {
                     out.push(Probe { env: before, obs, actions: actions.clone() });
                 }
@@ -271,7 +271,7 @@ fn soft_return(
     for j in 0..u.horizon {
         if j > 0 {
             let layout = *env.layout();
-            policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
+            policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions)?;
             if j % n_step == 0 {
                 // The soft term of the bootstrap that ended the last block.
                 let prev = weight / gamma.powi(n_step as i32);
@@ -348,7 +348,7 @@ mod tests {
         for j in 0..8 {
             if j > 0 {
                 let layout = *env.layout();
-                policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions);
+                policy.act(env.observations(), &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions).unwrap();
             }
             log_pi.push([0, 1].map(|i| (probs[i * 7 + actions[i] as usize] as f64).ln()));
             let mut sum = [0.0f32; 2];

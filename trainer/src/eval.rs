@@ -6,7 +6,10 @@ use std::str::FromStr;
 use anyhow::{Context, Result, bail};
 use fmaac_core::policy_file::EvalSummary;
 use fmaac_core::sensors::Scale;
-use fmaac_core::{ActMode, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile, RandomPolicy};
+use fmaac_core::{
+    ActMode, Action, ConstantPolicy, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile,
+    RandomPolicy,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -20,6 +23,9 @@ pub enum PolicySpec {
     Random,
     /// The scripted planner.
     Heuristic,
+    /// One action every step (`constant:down`): the floor that shows a
+    /// learner reads its observations.
+    Constant(Action),
     /// A policy file.
     File(PathBuf),
 }
@@ -30,7 +36,14 @@ impl FromStr for PolicySpec {
         match s {
             "random" => Ok(Self::Random),
             "heuristic" => Ok(Self::Heuristic),
-            "" => bail!("empty policy: expected \"random\", \"heuristic\" or a policy file path"),
+            "" => bail!("empty policy: expected \"random\", \"heuristic\", \"constant:ACTION\" or a policy file path"),
+            s if s.starts_with("constant:") => {
+                let name = &s["constant:".len()..];
+                Action::from_name(name).map(Self::Constant).with_context(|| {
+                    let names: Vec<_> = Action::ALL.iter().map(|a| a.name()).collect();
+                    format!("unknown action {name:?} in {s:?}: expected one of {}", names.join(", "))
+                })
+            }
             path => Ok(Self::File(PathBuf::from(path))),
         }
     }
@@ -43,6 +56,8 @@ pub enum LoadedPolicy {
     Random,
     /// The scripted planner.
     Heuristic,
+    /// One action every step.
+    Constant(Action),
     /// Trained actors, with the name of their file.
     Neural(String, Box<PolicyFile>),
 }
@@ -53,6 +68,7 @@ impl PolicySpec {
         Ok(match self {
             Self::Random => LoadedPolicy::Random,
             Self::Heuristic => LoadedPolicy::Heuristic,
+            Self::Constant(a) => LoadedPolicy::Constant(*a),
             Self::File(path) => {
                 LoadedPolicy::Neural(path.display().to_string(), Box::new(crate::io::read_policy(path)?))
             }
@@ -67,6 +83,7 @@ impl PolicySpec {
         match self {
             Self::Random => "random".into(),
             Self::Heuristic => "heuristic".into(),
+            Self::Constant(a) => format!("constant:{}", a.name()),
             Self::File(path) => {
                 let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
                 let parent = path.parent().and_then(|p| p.file_name()).map(|s| s.to_string_lossy().into_owned());
@@ -84,6 +101,7 @@ impl LoadedPolicy {
         match self {
             Self::Random => "random".into(),
             Self::Heuristic => "heuristic".into(),
+            Self::Constant(a) => format!("constant:{}", a.name()),
             Self::Neural(path, _) => path.clone(),
         }
     }
@@ -115,6 +133,7 @@ impl LoadedPolicy {
         match self {
             Self::Random => Box::new(RandomPolicy),
             Self::Heuristic => Box::new(HeuristicPolicy::new(Scale::for_config(cfg))),
+            Self::Constant(a) => Box::new(ConstantPolicy(*a)),
             Self::Neural(_, file) => Box::new(NeuralPolicy::new(file.actors.clone())),
         }
     }
@@ -346,6 +365,11 @@ mod tests {
         assert_eq!(label("runs/fmaac-s1/policy.safetensors"), "fmaac-s1");
         assert_eq!(label("www/policies/maac.safetensors"), "maac");
         assert_eq!(label("heuristic"), "heuristic");
+        assert_eq!(label("constant:Down"), "constant:down");
+        let err = "constant:sideways".parse::<PolicySpec>().unwrap_err().to_string();
+        assert!(err.contains("sideways") && err.contains("hover, forward"), "{err}");
+        let up = evaluate(&cfg, &LoadedPolicy::Constant(Action::Up), ActMode::Greedy, 1, 5, true).unwrap();
+        assert_eq!((up.policy.as_str(), up.mode), ("constant:up", "greedy"));
         let missing: PolicySpec = "no/such/file.safetensors".parse().unwrap();
         let err = format!("{:#}", missing.load().unwrap_err());
         assert!(err.contains("no/such/file.safetensors"), "{err}");

@@ -121,9 +121,9 @@ fn episode(cfg: &EnvConfig, actors: &[Actor], beta: f64, seed: u64) -> Result<(D
     let mut demos = Demos { obs: vec![Vec::new(); n], probs: vec![Vec::new(); n] };
     for _ in 0..cfg.episode_len {
         let obs = env.observations().to_vec();
-        planner.act(&obs, &layout, ActMode::Sample, &mut rng, &mut expert, &mut expert_actions);
+        planner.act(&obs, &layout, ActMode::Sample, &mut rng, &mut expert, &mut expert_actions)?;
         if beta < 1.0 {
-            student.act(&obs, &layout, ActMode::Sample, &mut rng, &mut own, &mut own_actions);
+            student.act(&obs, &layout, ActMode::Sample, &mut rng, &mut own, &mut own_actions)?;
         }
         for i in 0..n {
             demos.obs[i].extend_from_slice(&obs[i * layout.len()..(i + 1) * layout.len()]);

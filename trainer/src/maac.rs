@@ -185,7 +185,10 @@ fn sample_rows(log_probs: &[f32], rng: &mut EnvRng) -> (Vec<u8>, Vec<f32>) {
             for (p, l) in p.iter_mut().zip(lp) {
                 *p = l.exp();
             }
-            let pick = fmaac_core::policy::choose(&p, fmaac_core::ActMode::Sample, rng) as usize;
+            // NaN here means the actor diverged; the next rollout stops the
+            // run with an error naming it (`ActError::NotANumber`), so any
+            // index keeps this update's shapes until then.
+            let pick = fmaac_core::policy::choose(&p, fmaac_core::ActMode::Sample, rng).map_or(0, |a| a as usize);
             (pick as u8, lp[pick])
         })
         .unzip()
@@ -534,7 +537,7 @@ mod tests {
         let mut batch = Batch::default();
         for step in 1..=3000 {
             let obs = observe(&pos);
-            policy.act(&obs, &layout, ActMode::Sample, &mut rng, &mut probs, &mut acts);
+            policy.act(&obs, &layout, ActMode::Sample, &mut rng, &mut probs, &mut acts).unwrap();
             let mut rewards = vec![-0.01f32; agents];
             for (i, a) in acts.iter().enumerate() {
                 match *a as usize {
@@ -559,7 +562,7 @@ mod tests {
         }
         for x in [3, 4, 5] {
             let mut p = vec![0.0; agents * 7];
-            policy.probabilities(&observe(&[x; 2]), &layout, &mut p);
+            policy.probabilities(&observe(&[x; 2]), &layout, &mut p).unwrap();
             for (i, pi) in p.chunks_exact(7).enumerate() {
                 let best = (0..7).max_by(|&a, &b| pi[a].total_cmp(&pi[b])).unwrap();
                 assert_eq!(best, 3, "agent {i} at {x}: {pi:?}");

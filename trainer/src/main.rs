@@ -235,6 +235,14 @@ struct TrainArgs {
     /// evaluation still scores the env's own rewards [default: 0].
     #[arg(long, value_name = "C")]
     collision_penalty: Option<f64>,
+    /// The first episode (0-based) that pays --collision-penalty
+    /// [default: 0, from the start].
+    #[arg(long, value_name = "EPISODE")]
+    collision_penalty_from: Option<u64>,
+    /// Episodes over which the charge grows linearly to
+    /// --collision-penalty [default: 0, at once].
+    #[arg(long, value_name = "EPISODES")]
+    collision_penalty_ramp: Option<u64>,
     /// Parameter sharing (MAAC, F-MAAC): one actor for every UAV (its
     /// policy file drives any team size) and the critic's per-agent parts
     /// shared.
@@ -344,6 +352,8 @@ impl TrainArgs {
         set!(n_step <- n_step);
         set!(team_reward <- team_reward);
         set!(collision_penalty <- collision_penalty);
+        set!(collision_penalty_from <- collision_penalty_from);
+        set!(collision_penalty_ramp <- collision_penalty_ramp);
         c.validate()?;
         Ok(c)
     }
@@ -430,8 +440,9 @@ fn device_of(name: &str) -> Result<burn::tensor::Device> {
 
 #[derive(clap::Args, Debug)]
 struct EvalArgs {
-    /// The policy: `random`, `heuristic` (the scripted planner) or the path
-    /// of a policy file. A file's actors set the RADAR slot count and
+    /// The policy: `random`, `heuristic` (the scripted planner),
+    /// `constant:ACTION` (one action every step: hover, forward, backward,
+    /// right, left, up or down) or the path of a policy file. A file's actors set the RADAR slot count and
     /// observation scaling of the environment; more UAVs than actors reuse
     /// them round-robin. Repeat it to compare several on the same episodes.
     #[arg(long, default_values = ["random"])]

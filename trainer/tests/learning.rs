@@ -1,6 +1,7 @@
 //! The learning test the trainer issue asks for: a short F-MAAC run on a
-//! small config makes the greedy policy beat the random one, on evaluation
-//! seeds it never trained on. Deterministic by seed.
+//! small config makes the greedy policy beat random play and every constant
+//! action, on evaluation seeds it never trained on, for two training seeds.
+//! Deterministic by seed on a given CPU.
 //!
 //! Small config: 2 UAVs, a 4 x 4 map without buildings, 200-step episodes,
 //! 4 environments, batch 128, an update cycle every 50 steps, tau 0.01 and
@@ -13,18 +14,26 @@
 //! --episode-len 200 --envs 4 --batch 128 --steps-per-update 50 --episodes
 //! 1000 --tau 0.01 --reward-scale 10 --seed S`, then `trainer eval --policy
 //! runs/fmaac-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
-//! --steps 200 --episodes 40 --seed 10000`. Greedy mean return for seeds
-//! 1..5: 14.97, 5.97, 8.73, 18.35, 15.82 (random play: -1.87; medians
-//! 8.9, 9.5, 4.0, 6.5, 11.5 against -0.84). With 200 episodes (1 600 updates)
-//! it was no better than random: the learner needs the updates.
+//! --steps 200 --episodes 40 --seed 10000`; `--policy constant:down` and
+//! the other actions give the constant rows. Measured by this test (it
+//! prints them) on a 2-core AMD EPYC without AVX-512: greedy mean return
+//! 9.10 (median 6.87) for seed 1 and 29.08 (7.77) for seed 2, against
+//! random play -1.87 (-0.84) and the best constant action, Down, 3.87
+//! (1.64). The figures depend on the CPU: the matrix kernels are chosen at
+//! run time (AVX-512 or AVX2), which changes the sums' rounding and so the
+//! run; on a Sapphire Rapids VM seed 1 gave 19.91 (11.90). With 200 episodes
+//! (1 600 updates) it was no better than random: the learner needs the
+//! updates.
 
 use burn::tensor::Device;
-use fmaac_core::{ActMode, EnvConfig, ObsScaling};
+use fmaac_core::{ActMode, Action, EnvConfig, ObsScaling};
 use fmaac_trainer::eval::{LoadedPolicy, evaluate};
+use fmaac_trainer::stats::Summary;
 use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
 
-#[test]
-fn a_short_fmaac_run_beats_random_play() {
+/// Trains seed `seed` on the small config and checks its greedy policy
+/// against random play and every constant action on the same 40 episodes.
+fn learns(seed: u64) {
     let mut cfg = TrainConfig::paper(Algo::Fmaac);
     cfg.env = EnvConfig {
         num_agents: 2,
@@ -39,28 +48,59 @@ fn a_short_fmaac_run_beats_random_play() {
     cfg.batch = 128;
     cfg.steps_per_update = 50;
     cfg.checkpoint_every = 100;
+    cfg.seed = seed;
     let Hyper::Maac(h) = &mut cfg.hyper else { unreachable!("F-MAAC has MAAC hyperparameters") };
     (h.tau, h.reward_scale) = (0.01, 10.0);
-    let dir = std::env::temp_dir().join(format!("fmaac-learning-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("fmaac-learning-{}-s{seed}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     let opts = RunOptions::new(false, false, Device::flex());
     let run = train(&dir, cfg.clone(), None, &opts).unwrap();
     let policy = fmaac_trainer::io::read_policy(&run.policy).unwrap();
 
     // Seeds 10 000.. are not among the training episodes' layouts.
-    let eval = |p: &LoadedPolicy| evaluate(&cfg.env, p, ActMode::Greedy, 40, 10_000, true).unwrap().summary;
+    let eval = |p: &LoadedPolicy| evaluate(&cfg.env, p, ActMode::Greedy, 40, 10_000, true).unwrap().summary.mean_return;
     let trained = eval(&LoadedPolicy::Neural("trained".into(), Box::new(policy)));
     let random = eval(&LoadedPolicy::Random);
+    // Pressing one action whatever the UAV sees (Down earns a positive
+    // return here): the trained actors must read their observations.
+    let constants: Vec<(Action, Summary)> = Action::ALL.map(|a| (a, eval(&LoadedPolicy::Constant(a)))).into();
+    let best = |f: fn(&Summary) -> f64| {
+        constants.iter().map(|(a, s)| (*a, f(s))).max_by(|x, y| x.1.total_cmp(&y.1)).expect("seven actions")
+    };
+    let (best_mean, best_median) = (best(|s| s.mean), best(|s| s.median));
     eprintln!(
-        "mean return: trained {:.2} (median {:.2}), random {:.2} (median {:.2})",
-        trained.mean_return.mean, trained.mean_return.median, random.mean_return.mean, random.mean_return.median
+        "seed {seed} mean return: trained {:.2} (median {:.2}), random {:.2} (median {:.2}), best constant {:?} {:.2} \
+         (best median: {:?} {:.2})",
+        trained.mean,
+        trained.median,
+        random.mean,
+        random.median,
+        best_mean.0,
+        best_mean.1,
+        best_median.0,
+        best_median.1
     );
+    assert!(trained.mean > random.mean + 2.0, "seed {seed}: trained {:.2} vs random {:.2}", trained.mean, random.mean);
+    assert!(trained.median > random.median);
     assert!(
-        trained.mean_return.mean > random.mean_return.mean + 2.0,
-        "trained {:.2} vs random {:.2}",
-        trained.mean_return.mean,
-        random.mean_return.mean
+        trained.mean > best_mean.1 && trained.median > best_median.1,
+        "seed {seed}: trained {:.2} (median {:.2}) does not beat pressing {:?} ({:.2}) / {:?} (median {:.2})",
+        trained.mean,
+        trained.median,
+        best_mean.0,
+        best_mean.1,
+        best_median.0,
+        best_median.1
     );
-    assert!(trained.mean_return.median > random.mean_return.median);
     std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn a_short_fmaac_run_beats_random_and_constant_play_seed_1() {
+    learns(1);
+}
+
+#[test]
+fn a_short_fmaac_run_beats_random_and_constant_play_seed_2() {
+    learns(2);
 }

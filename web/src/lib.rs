@@ -90,18 +90,38 @@ pub struct Playground {
     actions: Vec<Action>,
     probs: Vec<f32>,
     bufs: buffers::Buffers,
+    /// Why the policy last failed to act, until the next rebuild.
+    policy_error: Option<String>,
 }
 
-fn js_error(e: impl core::fmt::Display) -> JsError {
-    JsError::new(&e.to_string())
+/// Why a playground call was refused, in the words JS sees. The fallible
+/// calls have a Rust twin (`try_new`, `try_configure`, ...) returning it,
+/// so native tests can fuzz them: a `JsError` exists only inside wasm.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlaygroundError(pub String);
+
+impl core::fmt::Display for PlaygroundError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for PlaygroundError {}
+
+fn refuse(e: impl core::fmt::Display) -> PlaygroundError {
+    PlaygroundError(e.to_string())
+}
+
+fn js_error(e: PlaygroundError) -> JsError {
+    JsError::new(&e.0)
 }
 
 /// Parses a partial `EnvConfig` (missing fields take the defaults).
-fn parse_config(json: &str) -> Result<EnvConfig, JsError> {
+fn parse_config(json: &str) -> Result<EnvConfig, PlaygroundError> {
     if json.trim().is_empty() {
         return Ok(EnvConfig::default());
     }
-    EnvConfig::from_json(json).map_err(js_error)
+    EnvConfig::from_json(json).map_err(refuse)
 }
 
 #[wasm_bindgen]
@@ -112,39 +132,19 @@ impl Playground {
     #[wasm_bindgen(constructor)]
     pub fn new(config_json: &str, seed: u32) -> Result<Playground, JsError> {
         console_error_panic_hook::set_once();
-        let base = parse_config(config_json)?;
-        let env = Env::new(base.clone()).map_err(js_error)?;
-        let n = base.num_agents;
-        let mut pg = Playground {
-            driver: Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))),
-            driver_name: "heuristic".into(),
-            base,
-            env,
-            file: None,
-            mode: ActMode::Greedy,
-            period: 1,
-            rng: EnvRng::new(seed as u64),
-            seed,
-            episode: 0,
-            actions: vec![Action::Hover; n],
-            probs: vec![0.0; n * Action::COUNT],
-            bufs: buffers::Buffers::default(),
-        };
-        pg.reset(seed);
-        Ok(pg)
+        Self::try_new(config_json, seed).map_err(js_error)
     }
 
     /// Rebuilds the environment from `config_json`, keeping the policy. On
     /// error nothing changes.
     pub fn configure(&mut self, config_json: &str) -> Result<(), JsError> {
-        let base = parse_config(config_json)?;
-        self.rebuild(base, self.driver_name.clone())
+        self.try_configure(config_json).map_err(js_error)
     }
 
     /// Chooses the policy: `heuristic`, `random`, or `file` (the last file
     /// given to `load_policy`).
     pub fn set_policy(&mut self, name: &str) -> Result<(), JsError> {
-        self.rebuild(self.base.clone(), name.to_string())
+        self.try_set_policy(name).map_err(js_error)
     }
 
     /// Greedy (most probable) or sampled actions.
@@ -156,54 +156,8 @@ impl Playground {
     /// a JSON summary of what it holds. On error the running simulation and
     /// policy are untouched.
     pub fn load_policy(&mut self, bytes: &[u8]) -> Result<String, JsError> {
-        let file = PolicyFile::from_bytes(bytes).map_err(js_error)?;
-        let summary = serde_json::json!({
-            "algorithm": file.meta.algorithm,
-            "actors": file.meta.agents_trained,
-            "arch": file.meta.arch,
-            "radar_slots": file.meta.layout.radar_slots,
-            "obs_scaling": file.meta.obs_scaling,
-            "episodes": file.meta.episodes,
-            "seed": file.meta.seed,
-            "decision_period": file.meta.decision_period,
-            "eval": file.meta.eval,
-        })
-        .to_string();
-        let previous = self.file.replace(file);
-        if let Err(e) = self.rebuild(self.base.clone(), "file".into()) {
-            self.file = previous;
-            return Err(e);
-        }
-        Ok(summary)
+        self.try_load_policy(bytes).map_err(js_error)
     }
-
-    fn rebuild(&mut self, base: EnvConfig, driver: String) -> Result<(), JsError> {
-        let (cfg, d, period) = match driver.as_str() {
-            "random" => (base.clone(), Driver::Random(RandomPolicy), 1),
-            "heuristic" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))), 1),
-            "file" => {
-                let file = self.file.as_ref().ok_or_else(|| js_error("no policy file loaded"))?;
-                let cfg = file.adapt_env(base.clone());
-                cfg.validate().map_err(js_error)?;
-                file.check_env(&cfg).map_err(js_error)?;
-                (cfg, Driver::Neural(NeuralPolicy::new(file.actors.clone())), file.meta.decision_period)
-            }
-            other => return Err(js_error(format!("unknown policy {other:?}: use heuristic, random or file"))),
-        };
-        let env = Env::new(cfg).map_err(js_error)?;
-        let n = base.num_agents;
-        self.base = base;
-        self.env = env;
-        self.driver = d;
-        self.driver_name = driver;
-        self.period = period;
-        self.actions = vec![Action::Hover; n];
-        self.probs = vec![0.0; n * Action::COUNT];
-        self.episode = 0;
-        self.reset(self.seed);
-        Ok(())
-    }
-
     /// Starts a new episode from `seed`.
     pub fn reset(&mut self, seed: u32) {
         self.seed = seed;
@@ -237,11 +191,23 @@ impl Playground {
     }
 
     /// Chooses the next actions (and their probabilities) from the current
-    /// observations.
+    /// observations. A policy that cannot act (NaN probabilities from a
+    /// file's actor) leaves every UAV hovering and says why in
+    /// [`Self::policy_error`], rather than stopping the page.
     fn decide(&mut self) {
         let layout = *self.env.layout();
         let obs = self.env.observations();
-        self.driver.policy().act(obs, &layout, self.mode, &mut self.rng, &mut self.probs, &mut self.actions);
+        if let Err(e) =
+            self.driver.policy().act(obs, &layout, self.mode, &mut self.rng, &mut self.probs, &mut self.actions)
+        {
+            self.actions.fill(Action::Hover);
+            self.policy_error = Some(format!("the policy cannot act, so the UAVs hover: {e}"));
+        }
+    }
+
+    /// Why the policy last failed to act since it was chosen, if it did.
+    pub fn policy_error(&self) -> Option<String> {
+        self.policy_error.clone()
     }
 
     /// The running episode's metrics.
@@ -343,5 +309,97 @@ impl Playground {
     /// Floats per UAV in the ray buffer.
     pub fn ray_stride() -> u32 {
         RAY_STRIDE as u32
+    }
+}
+
+/// The fallible calls in Rust's terms: what the exported ones run, with a
+/// [`PlaygroundError`] instead of a `JsError`.
+impl Playground {
+    /// [`Playground::new`]'s work.
+    pub fn try_new(config_json: &str, seed: u32) -> Result<Playground, PlaygroundError> {
+        let base = parse_config(config_json)?;
+        let env = Env::new(base.clone()).map_err(refuse)?;
+        let n = base.num_agents;
+        let mut pg = Playground {
+            driver: Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))),
+            driver_name: "heuristic".into(),
+            base,
+            env,
+            file: None,
+            mode: ActMode::Greedy,
+            period: 1,
+            rng: EnvRng::new(seed as u64),
+            seed,
+            episode: 0,
+            actions: vec![Action::Hover; n],
+            probs: vec![0.0; n * Action::COUNT],
+            bufs: buffers::Buffers::default(),
+            policy_error: None,
+        };
+        pg.reset(seed);
+        Ok(pg)
+    }
+
+    /// [`Playground::configure`]'s work: on error nothing changes.
+    pub fn try_configure(&mut self, config_json: &str) -> Result<(), PlaygroundError> {
+        let base = parse_config(config_json)?;
+        self.rebuild(base, self.driver_name.clone())
+    }
+
+    /// [`Playground::set_policy`]'s work: on error nothing changes.
+    pub fn try_set_policy(&mut self, name: &str) -> Result<(), PlaygroundError> {
+        self.rebuild(self.base.clone(), name.to_string())
+    }
+
+    /// [`Playground::load_policy`]'s work: on error nothing changes.
+    pub fn try_load_policy(&mut self, bytes: &[u8]) -> Result<String, PlaygroundError> {
+        let file = PolicyFile::from_bytes(bytes).map_err(refuse)?;
+        let summary = serde_json::json!({
+            "algorithm": file.meta.algorithm,
+            "actors": file.meta.agents_trained,
+            "arch": file.meta.arch,
+            "radar_slots": file.meta.layout.radar_slots,
+            "obs_scaling": file.meta.obs_scaling,
+            "episodes": file.meta.episodes,
+            "seed": file.meta.seed,
+            "decision_period": file.meta.decision_period,
+            "eval": file.meta.eval,
+        })
+        .to_string();
+        let previous = self.file.replace(file);
+        if let Err(e) = self.rebuild(self.base.clone(), "file".into()) {
+            self.file = previous;
+            return Err(e);
+        }
+        Ok(summary)
+    }
+
+    /// Swaps in a new environment and driver, or, on error, nothing.
+    fn rebuild(&mut self, base: EnvConfig, driver: String) -> Result<(), PlaygroundError> {
+        let (cfg, d, period) = match driver.as_str() {
+            "random" => (base.clone(), Driver::Random(RandomPolicy), 1),
+            "heuristic" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))), 1),
+            "file" => {
+                let file = self.file.as_ref().ok_or_else(|| refuse("no policy file loaded"))?;
+                let cfg = file.adapt_env(base.clone());
+                cfg.validate().map_err(refuse)?;
+                file.check_env(&cfg).map_err(refuse)?;
+                (cfg, Driver::Neural(NeuralPolicy::new(file.actors.clone())), file.meta.decision_period)
+            }
+            other => return Err(refuse(format!("unknown policy {other:?}: use heuristic, random or file"))),
+        };
+        let env = Env::new(cfg).map_err(refuse)?;
+        let n = base.num_agents;
+        self.base = base;
+        self.env = env;
+        self.driver = d;
+        self.driver_name = driver;
+        self.period = period;
+        self.actions = vec![Action::Hover; n];
+        self.probs = vec![0.0; n * Action::COUNT];
+        self.episode = 0;
+        self.policy_error = None;
+        self.reset(self.seed);
+        Ok(())
     }
 }

@@ -75,3 +75,26 @@ fn bad_input_is_a_js_error_and_changes_nothing() {
     pg.step(50);
     assert_eq!(pg.num_agents(), 5, "5 UAVs on 2 actors, round-robin");
 }
+
+/// A file whose weights pass validation but overflow on real observations
+/// leaves the UAVs hovering and says which actor failed; the page runs on.
+#[wasm_bindgen_test]
+fn an_actor_that_overflows_is_reported_and_its_uavs_hover() {
+    use fmaac_core::nn::Actor;
+    let mut file = fmaac_core::policy_file::PolicyFile::from_bytes(scenario::GOLDEN_FUSION).unwrap();
+    let a = &file.actors[1];
+    // The action head at the largest float: its sum overflows.
+    let mut layers = a.layers().to_vec();
+    if let Some(head) = layers.last_mut() {
+        head.weight.fill(f32::MAX);
+    }
+    file.actors[1] = Actor::new(a.arch().clone(), *a.layout(), layers).unwrap();
+    let mut pg = Playground::new(r#"{"num_agents": 2}"#, 3).unwrap();
+    pg.load_policy(&file.to_bytes().unwrap()).unwrap();
+    assert_eq!(pg.step(20), 20, "the episode goes on");
+    let err = pg.policy_error().expect("the failure is reported");
+    assert!(err.contains("actor 1"), "{err}");
+    assert!(pg.actions().iter().all(|&a| a == 0), "every UAV hovers: {:?}", pg.actions());
+    pg.set_policy("heuristic").unwrap();
+    assert_eq!(pg.policy_error(), None, "a new policy starts clean");
+}

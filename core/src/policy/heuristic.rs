@@ -16,7 +16,7 @@
 
 use alloc::vec::Vec;
 
-use super::Policy;
+use super::{ActError, Policy, batch_size};
 use crate::action::Action;
 use crate::math::{Real, Vec2, Vec3, sqrt};
 use crate::motion::next_velocity;
@@ -527,10 +527,14 @@ fn repulsion(v: &ObsView, task: Task) -> Vec3 {
 }
 
 impl Policy for HeuristicPolicy {
-    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) {
+    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) -> Result<(), ActError> {
+        batch_size(obs, layout, out)?;
         let len = layout.len();
         for (row, probs) in obs.chunks_exact(len).zip(out.chunks_exact_mut(Action::COUNT)) {
-            self.view.read(row, layout, &self.scale);
+            // Rows have the layout's length: `batch_size` checked it.
+            if self.view.read(row, layout, &self.scale).is_err() {
+                return Err(ActError::Batch { buffer: "observations", got: obs.len(), expected: len });
+            }
             let t = task(&self.view, &mut self.free);
             let (mut want, weight) = leg(&self.view, t).velocity(&self.view);
             want += repulsion(&self.view, t);
@@ -563,5 +567,6 @@ impl Policy for HeuristicPolicy {
                 *p /= sum;
             }
         }
+        Ok(())
     }
 }

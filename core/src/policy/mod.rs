@@ -4,10 +4,12 @@
 //! [`ObsLayout`] says) to action probabilities; [`Policy::act`] turns them
 //! into actions, greedily or by sampling with the caller's RNG.
 
+mod constant;
 mod heuristic;
 mod neural;
 mod random;
 
+pub use constant::ConstantPolicy;
 pub use heuristic::HeuristicPolicy;
 pub use neural::{NeuralPolicy, softmax};
 pub use random::RandomPolicy;
@@ -16,6 +18,62 @@ use crate::action::Action;
 use crate::math::Real;
 use crate::rng::EnvRng;
 use crate::sensors::ObsLayout;
+
+/// Why a policy could not choose actions. Nothing was chosen.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ActError {
+    /// The buffers do not describe one batch of UAVs.
+    Batch {
+        /// What does not fit: "observations", "probabilities" or "actions".
+        buffer: &'static str,
+        /// Its length.
+        got: usize,
+        /// The length the observations' layout asks for.
+        expected: usize,
+    },
+    /// A UAV's action probabilities are not numbers (NaN, infinite, or all
+    /// zero): a diverged network or a corrupted observation.
+    NotANumber {
+        /// The UAV (row of the batch).
+        uav: usize,
+        /// The actor that drives it, for neural policies.
+        actor: Option<usize>,
+    },
+}
+
+impl core::fmt::Display for ActError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Batch { buffer, got, expected } => {
+                write!(f, "{buffer} hold {got} values where the batch needs {expected}")
+            }
+            Self::NotANumber { uav, actor: Some(actor) } => {
+                write!(f, "actor {actor} gave UAV {uav} action probabilities that are not numbers")
+            }
+            Self::NotANumber { uav, actor: None } => {
+                write!(f, "UAV {uav}'s action probabilities are not numbers")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ActError {}
+
+/// The number of UAVs in a batch of observations, checked against the
+/// probability buffer: `obs` holds whole rows of `layout.len()` and `probs`
+/// `Action::COUNT` per row.
+pub fn batch_size(obs: &[Real], layout: &ObsLayout, probs: &[Real]) -> Result<usize, ActError> {
+    let len = layout.len();
+    if len == 0 || obs.len() % len != 0 {
+        let expected = len * obs.len().div_ceil(len.max(1)).max(1);
+        return Err(ActError::Batch { buffer: "observations", got: obs.len(), expected });
+    }
+    let uavs = obs.len() / len;
+    if probs.len() != uavs * Action::COUNT {
+        return Err(ActError::Batch { buffer: "probabilities", got: probs.len(), expected: uavs * Action::COUNT });
+    }
+    Ok(uavs)
+}
 
 /// How probabilities become actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -31,10 +89,12 @@ pub enum ActMode {
 pub trait Policy {
     /// Writes each UAV's action probabilities (`Action::COUNT` per UAV,
     /// summing to 1) for the observations `obs` (`layout.len()` per UAV).
-    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]);
+    /// Buffers that are not one batch ([`batch_size`]) are an error.
+    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) -> Result<(), ActError>;
 
     /// Chooses one action per UAV; `probs` is scratch space of
     /// `Action::COUNT` floats per UAV, left holding the probabilities.
+    /// On an error no action has changed.
     fn act(
         &mut self,
         obs: &[Real],
@@ -43,12 +103,34 @@ pub trait Policy {
         rng: &mut EnvRng,
         probs: &mut [Real],
         actions: &mut [Action],
-    ) {
-        self.probabilities(obs, layout, probs);
-        for (a, p) in actions.iter_mut().zip(probs.chunks_exact(Action::COUNT)) {
-            *a = choose(p, mode, rng);
+    ) -> Result<(), ActError> {
+        let uavs = batch_size(obs, layout, probs)?;
+        if actions.len() != uavs {
+            return Err(ActError::Batch { buffer: "actions", got: actions.len(), expected: uavs });
         }
+        self.probabilities(obs, layout, probs)?;
+        for (uav, p) in probs.chunks_exact(Action::COUNT).enumerate() {
+            if !valid_probabilities(p) {
+                return Err(ActError::NotANumber { uav, actor: self.actor_of(uav) });
+            }
+        }
+        for (a, p) in actions.iter_mut().zip(probs.chunks_exact(Action::COUNT)) {
+            *a = choose(p, mode, rng).unwrap_or_default();
+        }
+        Ok(())
     }
+
+    /// Which of the policy's actors drives UAV `uav`, for error messages
+    /// (`None` for policies without actors).
+    fn actor_of(&self, _uav: usize) -> Option<usize> {
+        None
+    }
+}
+
+/// Whether `p` can be chosen from: finite, non-negative, with a positive sum.
+fn valid_probabilities(p: &[Real]) -> bool {
+    let sum: Real = p.iter().sum();
+    p.iter().all(|x| x.is_finite() && *x >= 0.0) && sum.is_finite() && sum > 0.0
 }
 
 /// Whether a policy that decides every `period` physics steps chooses anew
@@ -56,6 +138,38 @@ pub trait Policy {
 /// action. A period of 0 reads as 1.
 pub fn decides_at(step: u32, period: u32) -> bool {
     step % period.max(1) == 0
+}
+
+/// Why [`play`] stopped early.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PlayError {
+    /// The policy could not act.
+    Act(ActError),
+    /// The environment refused the step.
+    Step(crate::StepError),
+}
+
+impl core::fmt::Display for PlayError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Act(e) => e.fmt(f),
+            Self::Step(e) => e.fmt(f),
+        }
+    }
+}
+
+impl core::error::Error for PlayError {}
+
+impl From<ActError> for PlayError {
+    fn from(e: ActError) -> Self {
+        Self::Act(e)
+    }
+}
+
+impl From<crate::StepError> for PlayError {
+    fn from(e: crate::StepError) -> Self {
+        Self::Step(e)
+    }
 }
 
 /// Plays `policy` in `env` from its current state until the episode ends or
@@ -69,7 +183,7 @@ pub fn play(
     rng: &mut EnvRng,
     steps: u32,
     period: u32,
-) -> Result<(), crate::StepError> {
+) -> Result<(), PlayError> {
     let n = env.config().num_agents;
     let layout = *env.layout();
     let (mut actions, mut probs) = (alloc::vec![Action::Hover; n], alloc::vec![0.0; n * Action::COUNT]);
@@ -79,15 +193,19 @@ pub fn play(
         }
         // A fresh decision at the first step played, whatever the clock says.
         if t == 0 || decides_at(env.steps(), period) {
-            policy.act(env.observations(), &layout, mode, rng, &mut probs, &mut actions);
+            policy.act(env.observations(), &layout, mode, rng, &mut probs, &mut actions)?;
         }
         env.step(&actions)?;
     }
     Ok(())
 }
 
-/// The action that `mode` picks from one UAV's probabilities.
-pub fn choose(p: &[Real], mode: ActMode, rng: &mut EnvRng) -> Action {
+/// The action that `mode` picks from one UAV's probabilities; `None` when
+/// they are not probabilities (NaN, infinite, negative or all zero).
+pub fn choose(p: &[Real], mode: ActMode, rng: &mut EnvRng) -> Option<Action> {
+    if p.len() != Action::COUNT || !valid_probabilities(p) {
+        return None;
+    }
     let index = match mode {
         ActMode::Greedy => {
             let mut best = 0;
@@ -111,7 +229,7 @@ pub fn choose(p: &[Real], mode: ActMode, rng: &mut EnvRng) -> Action {
             pick
         }
     };
-    Action::from_index(index).unwrap_or_default()
+    Action::from_index(index)
 }
 
 #[cfg(test)]
@@ -122,14 +240,66 @@ mod tests {
     fn greedy_takes_the_first_maximum_and_sampling_follows_the_weights() {
         let p = [0.1, 0.3, 0.3, 0.0, 0.0, 0.2, 0.1];
         let mut rng = EnvRng::new(5);
-        assert_eq!(choose(&p, ActMode::Greedy, &mut rng), Action::Forward);
+        assert_eq!(choose(&p, ActMode::Greedy, &mut rng), Some(Action::Forward));
         let mut counts = [0usize; 7];
         for _ in 0..20_000 {
-            counts[choose(&p, ActMode::Sample, &mut rng) as usize] += 1;
+            counts[choose(&p, ActMode::Sample, &mut rng).unwrap() as usize] += 1;
         }
         assert_eq!((counts[3], counts[4]), (0, 0));
         for (c, want) in counts.iter().zip(p) {
             assert!((*c as f32 / 20_000.0 - want).abs() < 0.015, "{counts:?}");
         }
+    }
+
+    #[test]
+    fn no_action_is_chosen_from_what_is_not_a_distribution() {
+        let mut rng = EnvRng::new(5);
+        let nan = [Real::NAN; 7];
+        let mut one_nan = [0.1; 7];
+        one_nan[3] = Real::NAN;
+        let negative = [-0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0];
+        for bad in [&nan[..], &one_nan, &[0.0; 7], &[Real::INFINITY; 7], &negative, &[0.5; 3]] {
+            for mode in [ActMode::Greedy, ActMode::Sample] {
+                assert_eq!(choose(bad, mode, &mut rng), None, "{bad:?} {mode:?}");
+            }
+        }
+    }
+
+    /// A policy whose probabilities are whatever it is told.
+    struct Fixed(Real);
+
+    impl Policy for Fixed {
+        fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) -> Result<(), ActError> {
+            batch_size(obs, layout, out)?;
+            out.fill(self.0);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn act_checks_the_batch_and_the_probabilities_and_changes_nothing_on_error() {
+        let layout = ObsLayout::new(4);
+        let obs = alloc::vec![0.0; 3 * layout.len()];
+        let mut probs = alloc::vec![0.0; 3 * Action::COUNT];
+        let mut actions = [Action::Up; 3];
+        let mut rng = EnvRng::new(1);
+        let mut act = |p: &mut dyn Policy, obs: &[Real], probs: &mut [Real], actions: &mut [Action]| {
+            p.act(obs, &layout, ActMode::Greedy, &mut rng, probs, actions)
+        };
+        let short = act(&mut Fixed(0.1), &obs[..obs.len() - 1], &mut probs, &mut actions);
+        assert_eq!(
+            short,
+            Err(ActError::Batch { buffer: "observations", got: 3 * layout.len() - 1, expected: 3 * layout.len() })
+        );
+        let few = act(&mut Fixed(0.1), &obs, &mut probs[..7], &mut actions);
+        assert!(matches!(few, Err(ActError::Batch { buffer: "probabilities", .. })), "{few:?}");
+        let two = act(&mut Fixed(0.1), &obs, &mut probs, &mut actions[..2]);
+        assert!(matches!(two, Err(ActError::Batch { buffer: "actions", got: 2, expected: 3 })), "{two:?}");
+        let nan = act(&mut Fixed(Real::NAN), &obs, &mut probs, &mut actions);
+        assert_eq!(nan, Err(ActError::NotANumber { uav: 0, actor: None }));
+        assert_eq!(actions, [Action::Up; 3], "nothing was chosen");
+        act(&mut Fixed(0.1), &obs, &mut probs, &mut actions).unwrap();
+        assert_eq!(actions, [Action::Hover; 3]);
+        assert!(alloc::format!("{}", nan.unwrap_err()).contains("UAV 0"));
     }
 }

@@ -2,7 +2,7 @@
 
 use alloc::vec::Vec;
 
-use super::Policy;
+use super::{ActError, Policy, batch_size};
 use crate::action::Action;
 use crate::math::Real;
 use crate::nn::{Actor, ActorScratch};
@@ -51,10 +51,22 @@ pub fn softmax(x: &mut [Real]) {
 }
 
 impl Policy for NeuralPolicy {
-    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) {
+    /// NaN or infinite logits (a diverged network, or a file whose weights
+    /// passed validation but overflow on this input) are an error naming
+    /// the actor, not a silent Hover.
+    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) -> Result<(), ActError> {
+        batch_size(obs, layout, out)?;
         for (u, (row, p)) in obs.chunks_exact(layout.len()).zip(out.chunks_exact_mut(Action::COUNT)).enumerate() {
             self.logits(u, row, p);
+            if !p.iter().all(|x| x.is_finite()) {
+                return Err(ActError::NotANumber { uav: u, actor: self.actor_of(u) });
+            }
             softmax(p);
         }
+        Ok(())
+    }
+
+    fn actor_of(&self, uav: usize) -> Option<usize> {
+        (!self.actors.is_empty()).then(|| uav % self.actors.len())
     }
 }

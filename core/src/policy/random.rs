@@ -1,6 +1,6 @@
 //! Uniformly random actions: the floor any learner must beat.
 
-use super::{ActMode, Policy};
+use super::{ActError, ActMode, Policy, batch_size};
 use crate::action::Action;
 use crate::math::Real;
 use crate::rng::EnvRng;
@@ -12,8 +12,10 @@ use crate::sensors::ObsLayout;
 pub struct RandomPolicy;
 
 impl Policy for RandomPolicy {
-    fn probabilities(&mut self, _obs: &[Real], _layout: &ObsLayout, out: &mut [Real]) {
+    fn probabilities(&mut self, obs: &[Real], layout: &ObsLayout, out: &mut [Real]) -> Result<(), ActError> {
+        batch_size(obs, layout, out)?;
         out.fill(1.0 / Action::COUNT as Real);
+        Ok(())
     }
 
     fn act(
@@ -24,10 +26,18 @@ impl Policy for RandomPolicy {
         rng: &mut EnvRng,
         probs: &mut [Real],
         actions: &mut [Action],
-    ) {
-        self.probabilities(obs, layout, probs);
+    ) -> Result<(), ActError> {
+        self.probabilities(obs, layout, probs)?;
+        if actions.len() * Action::COUNT != probs.len() {
+            return Err(ActError::Batch {
+                buffer: "actions",
+                got: actions.len(),
+                expected: probs.len() / Action::COUNT,
+            });
+        }
         for a in actions {
             *a = Action::ALL[rng.below(Action::COUNT)];
         }
+        Ok(())
     }
 }

@@ -10,7 +10,7 @@ mod view;
 pub use bounds::bounds;
 pub use layout::{INS_LEN, ObsLayout, RADAR_FIXED_LEN, RADAR_SLOT_LEN, RAYCAST_LEN, Span};
 pub use raycast::{RAY_DIRECTIONS, RayHit, cast_ray};
-pub use view::{Neighbour, ObsView, Ray};
+pub use view::{Neighbour, ObsLengthError, ObsView, Ray};
 
 use alloc::vec::Vec;
 

@@ -75,10 +75,31 @@ fn one_hot(x: &[Real]) -> Option<CargoKind> {
     }
 }
 
+/// An observation row whose length is not its layout's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ObsLengthError {
+    /// The row's length.
+    pub got: usize,
+    /// The layout's.
+    pub expected: usize,
+}
+
+impl core::fmt::Display for ObsLengthError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "an observation row holds {} values, its layout {}", self.got, self.expected)
+    }
+}
+
+impl core::error::Error for ObsLengthError {}
+
 impl ObsView {
     /// Decodes `obs` (one UAV's row) in place, reusing the neighbour list.
-    /// `scale` must be the one the environment observed with.
-    pub fn read(&mut self, obs: &[Real], layout: &ObsLayout, scale: &Scale) {
+    /// `scale` must be the one the environment observed with. A row of
+    /// another length than `layout`'s leaves the view as it was.
+    pub fn read(&mut self, obs: &[Real], layout: &ObsLayout, scale: &Scale) -> Result<(), ObsLengthError> {
+        if obs.len() != layout.len() {
+            return Err(ObsLengthError { got: obs.len(), expected: layout.len() });
+        }
         let p = |x: &[Real]| Vec3::new(x[0], x[1], x[2]) * scale.position;
         for (slot, r) in self.rays.iter_mut().zip(Ray::decode(&obs[layout.raycast.range()])) {
             *slot = r;
@@ -106,6 +127,7 @@ impl ObsView {
         self.big_cargo = seen(&f[8..11], f[14]);
         self.small_cargo = seen(&f[11..14], f[15]);
         self.destination = self.holding.map(|_| p(&f[16..19]));
+        Ok(())
     }
 }
 
@@ -125,7 +147,7 @@ mod tests {
             }
             let scale = Scale::for_config(&cfg);
             let mut v = ObsView::default();
-            v.read(env.observation(2).unwrap(), env.layout(), &scale);
+            v.read(env.observation(2).unwrap(), env.layout(), &scale).unwrap();
             let w = env.world();
             assert!((v.position - w.uavs[2].position).length() < 1e-5);
             assert!((v.velocity - w.uavs[2].velocity).length() < 1e-5);
@@ -136,6 +158,18 @@ mod tests {
             let small = w.cargo.iter().find(|c| c.kind == CargoKind::Small).unwrap().position;
             assert!((v.small_cargo.unwrap() - small).length() < 1e-4, "{scaling:?}");
             assert_eq!(v.destination, None);
+        }
+    }
+
+    #[test]
+    fn a_row_of_the_wrong_length_is_refused_and_changes_nothing() {
+        let layout = ObsLayout::new(4);
+        let scale = Scale::for_config(&EnvConfig::default());
+        let mut v = ObsView::default();
+        for len in [0, layout.len() - 1, layout.len() + 1] {
+            let row = alloc::vec![1.0; len];
+            assert_eq!(v.read(&row, &layout, &scale), Err(ObsLengthError { got: len, expected: layout.len() }));
+            assert_eq!(v, ObsView::default());
         }
     }
 }

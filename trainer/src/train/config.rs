@@ -153,6 +153,17 @@ pub struct TrainConfig {
     /// Metrics and evaluation still count the env's own rewards.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub collision_penalty: f64,
+    /// The first episode (0-based) that pays `collision_penalty` (0: from
+    /// the start). Priced from the start, the charge stops the exploration
+    /// that finds the first deliveries (docs/results); priced later, it
+    /// meets actors that already know what flying is for.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub collision_penalty_from: u64,
+    /// Episodes over which the charge grows linearly from 0 to
+    /// `collision_penalty`, from `collision_penalty_from` on (0: all at
+    /// once), so the critic's targets do not jump.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub collision_penalty_ramp: u64,
 }
 
 fn one() -> u32 {
@@ -204,6 +215,8 @@ impl TrainConfig {
             n_step: 1,
             team_reward: 0.0,
             collision_penalty: 0.0,
+            collision_penalty_from: 0,
+            collision_penalty_ramp: 0,
         }
     }
 
@@ -245,14 +258,34 @@ impl TrainConfig {
         }
     }
 
-    /// How the rollouts turn steps into transitions.
+    /// How the rollouts turn steps into transitions once the collision
+    /// charge's schedule is complete (what `diagnose` measures against).
     pub fn protocol(&self) -> super::rollout::Protocol {
+        self.protocol_at(u64::MAX)
+    }
+
+    /// How the rollouts turn the steps of episode `episode` (0-based) into
+    /// transitions: the collision charge follows its schedule. A batch of
+    /// `envs` episodes played together pays the charge of its first.
+    pub fn protocol_at(&self, episode: u64) -> super::rollout::Protocol {
         super::rollout::Protocol {
             decision_period: self.decision_period,
             n_step: self.n_step,
             team_reward: self.team_reward as f32,
-            collision_penalty: self.collision_penalty as f32,
+            collision_penalty: (self.collision_penalty * self.collision_price_share(episode)) as f32,
             gamma: self.gamma() as f32,
+        }
+    }
+
+    /// The share (0 to 1) of `collision_penalty` that episode `episode`
+    /// pays.
+    fn collision_price_share(&self, episode: u64) -> f64 {
+        let Some(into) = episode.checked_sub(self.collision_penalty_from) else {
+            return 0.0;
+        };
+        match self.collision_penalty_ramp {
+            0 => 1.0,
+            ramp => ((into + 1) as f64 / ramp as f64).min(1.0),
         }
     }
 
@@ -315,6 +348,9 @@ impl TrainConfig {
         }
         if !(0.0..=1000.0).contains(&self.collision_penalty) {
             bail!("collision_penalty must be between 0 and 1000, got {}", self.collision_penalty);
+        }
+        if self.collision_penalty == 0.0 && (self.collision_penalty_from > 0 || self.collision_penalty_ramp > 0) {
+            bail!("collision_penalty_from and collision_penalty_ramp schedule collision_penalty, which is 0");
         }
         match (&self.hyper, self.algo) {
             (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
@@ -382,6 +418,7 @@ mod tests {
         }
         let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
         for field in ["decision_period", "n_step", "team_reward", "collision_penalty"] {
+            // (also rules out collision_penalty_from and _ramp)
             assert!(!json.contains(field), "the paper's protocol writes no {field}");
         }
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
@@ -431,5 +468,32 @@ mod tests {
         }
         c.team_reward = f64::NAN;
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn the_collision_charge_starts_late_and_ramps() {
+        let c = TrainConfig {
+            collision_penalty: 20.0,
+            collision_penalty_from: 100,
+            collision_penalty_ramp: 4,
+            ..TrainConfig::paper(Algo::Maac)
+        };
+        c.validate().unwrap();
+        let charge = |e| c.protocol_at(e).collision_penalty;
+        assert_eq!(
+            [charge(0), charge(99), charge(100), charge(101), charge(103), charge(5000)],
+            [0.0, 0.0, 5.0, 10.0, 20.0, 20.0]
+        );
+        assert_eq!(c.protocol().collision_penalty, 20.0, "diagnose sees the full charge");
+        let at_once = TrainConfig { collision_penalty_ramp: 0, ..c.clone() };
+        assert_eq!(
+            (at_once.protocol_at(99).collision_penalty, at_once.protocol_at(100).collision_penalty),
+            (0.0, 20.0)
+        );
+        let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(back, c);
+        assert_ne!(c.fingerprint(), at_once.fingerprint());
+        let unpriced = TrainConfig { collision_penalty: 0.0, ..c };
+        assert!(unpriced.validate().unwrap_err().to_string().contains("collision_penalty_from"));
     }
 }

@@ -149,7 +149,7 @@ impl Slot {
         d.obs.extend_from_slice(self.env.observations());
         let layout = *self.env.layout();
         let policy: &mut dyn Policy = if self.guided { &mut self.planner } else { &mut self.policy };
-        policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions);
+        policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions)?;
         d.actions.clear();
         d.actions.extend(self.actions.iter().map(|&a| a as u8));
         d.rewards.clear();
@@ -230,6 +230,12 @@ impl Rollouts {
             s.guided = k < guided;
             s.window.clear();
         }
+    }
+
+    /// Swaps in a new protocol (a scheduled collision charge changes it
+    /// between batches of episodes).
+    pub fn set_protocol(&mut self, protocol: Protocol) {
+        self.protocol = protocol;
     }
 
     /// Swaps in new actors.

@@ -296,6 +296,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             rollouts = Rollouts::new(&cfg.env, k, learner.export_actors()?, cfg.protocol())?;
         }
         rollouts.reset(cfg.seed, progress.episodes, cfg.guided_envs(progress.episodes));
+        rollouts.set_protocol(cfg.protocol_at(progress.episodes));
         let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {
