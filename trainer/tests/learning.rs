@@ -25,6 +25,8 @@
 //! (1 600 updates) it was no better than random: the learner needs the
 //! updates.
 
+#![allow(clippy::unwrap_used)]
+
 use burn::tensor::Device;
 use fmaac_core::{ActMode, Action, EnvConfig, ObsScaling};
 use fmaac_trainer::eval::{LoadedPolicy, evaluate};
