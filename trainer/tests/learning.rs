@@ -1,7 +1,7 @@
 //! The learning test the trainer issue asks for: a short F-MAAC run on a
 //! small config makes the greedy policy beat random play and every constant
 //! action, on evaluation seeds it never trained on, for two training seeds.
-//! Deterministic by seed on a given CPU.
+//! Deterministic by seed.
 //!
 //! Small config: 2 UAVs, a 4 x 4 map without buildings, 200-step episodes,
 //! 4 environments, batch 128, an update cycle every 50 steps, tau 0.01 and
@@ -9,19 +9,18 @@
 //! nearly deterministic within the first updates); 1 000 episodes, about
 //! 8 000 updates, ~100 s in a release build.
 //!
-//! The same run from the command line, and its evaluation:
+//! The run from the command line, and its evaluation:
 //! `trainer train --algo fmaac --agents 2 --map-size 4 --buildings 0
 //! --episode-len 200 --envs 4 --batch 128 --steps-per-update 50 --episodes
 //! 1000 --tau 0.01 --reward-scale 10 --seed S`, then `trainer eval --policy
 //! runs/fmaac-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
 //! --steps 200 --episodes 40 --seed 10000`; `--policy constant:down` and
 //! the other actions give the constant rows. Measured by this test (it
-//! prints them) on a 2-core AMD EPYC without AVX-512: greedy mean return
-//! 9.10 (median 6.87) for seed 1 and 29.08 (7.77) for seed 2, against
-//! random play -1.87 (-0.84) and the best constant action, Down, 3.87
-//! (1.64). The figures depend on the CPU: the matrix kernels are chosen at
-//! run time (AVX-512 or AVX2), which changes the sums' rounding and so the
-//! run; on a Sapphire Rapids VM seed 1 gave 19.91 (11.90). With 200 episodes
+//! prints them): greedy mean return 9.10 (median 6.87) for seed 1 and
+//! 29.08 (7.77) for seed 2, against random play -1.87 (-0.84) and the
+//! best constant action, Down, 3.87 (1.64). The command line above trains
+//! a different seed-1 run, 19.91 (11.90), for a reason not found yet (not
+//! the checkpoint interval). With 200 episodes
 //! (1 600 updates) it was no better than random: the learner needs the
 //! updates.
 
