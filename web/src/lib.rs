@@ -158,6 +158,7 @@ impl Playground {
     pub fn load_policy(&mut self, bytes: &[u8]) -> Result<String, JsError> {
         self.try_load_policy(bytes).map_err(js_error)
     }
+
     /// Starts a new episode from `seed`.
     pub fn reset(&mut self, seed: u32) {
         self.seed = seed;

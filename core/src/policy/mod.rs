@@ -75,6 +75,16 @@ pub fn batch_size(obs: &[Real], layout: &ObsLayout, probs: &[Real]) -> Result<us
     Ok(uavs)
 }
 
+/// [`batch_size`] for a whole [`Policy::act`] call: `actions` must hold one
+/// action per UAV too.
+pub fn act_batch_size(obs: &[Real], layout: &ObsLayout, probs: &[Real], actions: &[Action]) -> Result<usize, ActError> {
+    let uavs = batch_size(obs, layout, probs)?;
+    if actions.len() != uavs {
+        return Err(ActError::Batch { buffer: "actions", got: actions.len(), expected: uavs });
+    }
+    Ok(uavs)
+}
+
 /// How probabilities become actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ActMode {
@@ -104,10 +114,7 @@ pub trait Policy {
         probs: &mut [Real],
         actions: &mut [Action],
     ) -> Result<(), ActError> {
-        let uavs = batch_size(obs, layout, probs)?;
-        if actions.len() != uavs {
-            return Err(ActError::Batch { buffer: "actions", got: actions.len(), expected: uavs });
-        }
+        act_batch_size(obs, layout, probs, actions)?;
         self.probabilities(obs, layout, probs)?;
         for (uav, p) in probs.chunks_exact(Action::COUNT).enumerate() {
             if !valid_probabilities(p) {

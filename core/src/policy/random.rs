@@ -1,6 +1,6 @@
 //! Uniformly random actions: the floor any learner must beat.
 
-use super::{ActError, ActMode, Policy, batch_size};
+use super::{ActError, ActMode, Policy, act_batch_size, batch_size};
 use crate::action::Action;
 use crate::math::Real;
 use crate::rng::EnvRng;
@@ -27,14 +27,8 @@ impl Policy for RandomPolicy {
         probs: &mut [Real],
         actions: &mut [Action],
     ) -> Result<(), ActError> {
+        act_batch_size(obs, layout, probs, actions)?;
         self.probabilities(obs, layout, probs)?;
-        if actions.len() * Action::COUNT != probs.len() {
-            return Err(ActError::Batch {
-                buffer: "actions",
-                got: actions.len(),
-                expected: probs.len() / Action::COUNT,
-            });
-        }
         for a in actions {
             *a = Action::ALL[rng.below(Action::COUNT)];
         }
