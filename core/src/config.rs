@@ -56,6 +56,13 @@ pub struct EnvConfig {
     /// "up". One UAV flies at most about 8.8 m/s, so a building contact
     /// never trips it; two UAVs closing head-on (up to 14 m/s) do.
     pub motor_cutoff: bool,
+    /// **Deviation**, off by default (a training lever): the driving target
+    /// of a lone big-cargo holder is the cube it holds, not the cube's
+    /// destination. The paper pays a lone holder for flying toward the
+    /// destination although it cannot carry the cube alone, so the
+    /// shaping leads it away until it drops the cube (-8) before a partner
+    /// comes; with this on, leaving costs what coming back pays.
+    pub lone_holder_waits: bool,
 }
 
 impl Default for EnvConfig {
@@ -71,6 +78,7 @@ impl Default for EnvConfig {
             obs_scaling: ObsScaling::Raw,
             arena_margin: None,
             motor_cutoff: false,
+            lone_holder_waits: false,
         }
     }
 }

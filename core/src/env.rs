@@ -141,7 +141,7 @@ impl Env {
     fn start_episode(&mut self) {
         self.contacts.clear();
         self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
-        self.driving.reset(&self.world);
+        self.driving.reset(&self.world, self.cfg.lone_holder_waits);
         self.metrics = EpisodeMetrics::new(self.cfg.num_agents);
         self.rewards.fill(0.0);
         self.events.clear();
@@ -286,7 +286,7 @@ impl Env {
     pub fn refresh_for_tests(&mut self) {
         self.contacts.clear();
         self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
-        self.driving.reset(&self.world);
+        self.driving.reset(&self.world, self.cfg.lone_holder_waits);
         self.observe();
     }
 }

@@ -22,6 +22,8 @@
 //!   fail, taken from a 0.85 m lattice in the spawn box, then stacked above
 //!   it ([`layout`]);
 //! - an optional arena bound, off by default ([`EnvConfig::arena_margin`]);
+//! - optionally, a lone big-cargo holder's driving target is its cube, not
+//!   the destination; off by default ([`EnvConfig::lone_holder_waits`]);
 //! - the driving reward pays for this step's motion and restarts when the
 //!   target changes ([`driving`]);
 //! - RADAR lists other UAVs nearest first, and compares each cargo kind's

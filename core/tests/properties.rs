@@ -18,8 +18,9 @@ fn config() -> impl Strategy<Value = EnvConfig> {
         any::<bool>(),
         proptest::option::of(0.0f32..3.0),
         any::<bool>(),
+        any::<bool>(),
     )
-        .prop_map(|(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff)| EnvConfig {
+        .prop_map(|(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff, waits)| EnvConfig {
             num_agents: agents,
             map_size: map,
             num_buildings: buildings.min(map * map - 3),
@@ -30,6 +31,7 @@ fn config() -> impl Strategy<Value = EnvConfig> {
             obs_scaling: if scaled { ObsScaling::Scaled } else { ObsScaling::Raw },
             arena_margin: arena,
             motor_cutoff: cutoff,
+            lone_holder_waits: waits,
         })
 }
 
@@ -89,10 +91,10 @@ proptest! {
     /// Objects of the real field names with values of any JSON kind.
     #[test]
     fn any_object_of_config_fields_is_a_config_or_an_error(
-        fields in proptest::collection::vec((0usize..11, json_value()), 0..6),
+        fields in proptest::collection::vec((0usize..12, json_value()), 0..6),
     ) {
-        const NAMES: [&str; 11] = ["num_agents", "map_size", "num_buildings", "max_small", "max_big", "episode_len",
-            "radar_slots", "obs_scaling", "arena_margin", "motor_cutoff", "nonsense"];
+        const NAMES: [&str; 12] = ["num_agents", "map_size", "num_buildings", "max_small", "max_big", "episode_len",
+            "radar_slots", "obs_scaling", "arena_margin", "motor_cutoff", "lone_holder_waits", "nonsense"];
         let body: Vec<String> = fields.iter().map(|(k, v)| format!("\"{}\": {v}", NAMES[*k])).collect();
         let text = format!("{{{}}}", body.join(", "));
         if let Ok(cfg) = EnvConfig::from_json(&text) {

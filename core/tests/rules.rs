@@ -428,7 +428,7 @@ fn the_driving_target_is_the_nearest_cube_then_the_destination() {
     let cfg = EnvConfig { num_agents: 1, num_buildings: 0, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     let (small, big) = (cargo_pos(&env, CargoKind::Small), cargo_pos(&env, CargoKind::Big));
-    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0).unwrap();
+    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, false).unwrap();
     place(&mut env, 0, big + Vec3::new(0.0, 3.0, 0.0));
     assert_eq!(target(&env), big, "over the big cube");
     place(&mut env, 0, small + Vec3::new(0.0, 3.0, 0.0));
@@ -439,6 +439,61 @@ fn the_driving_target_is_the_nearest_cube_then_the_destination() {
     let held = env.world().uavs[0].holding.unwrap();
     let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
     assert_eq!(target(&env), dest, "carrying: the destination, not the cube");
+}
+
+/// A lone big-cargo holder flying one step away from its cube: the
+/// paper's rule pays it for the approach to the destination; with
+/// `lone_holder_waits` the target is the cube, so the same step costs half
+/// the distance it gained from the cube. Pairing switches both holders to
+/// the destination without a jump.
+#[test]
+fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
+    for waits in [false, true] {
+        let cfg = EnvConfig { num_agents: 2, num_buildings: 0, lone_holder_waits: waits, ..EnvConfig::default() };
+        let mut env = Env::new(cfg).unwrap();
+        env.reset(3);
+        let cube = cargo_pos(&env, CargoKind::Big);
+        park(&mut env, 1);
+        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
+        step(&mut env, &[H, H]);
+        let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
+        let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, waits).unwrap();
+        assert_eq!(target(&env), if waits { cube } else { dest }, "waits {waits}");
+
+        // One step toward the destination, from rest 2 m above the cube.
+        place(&mut env, 0, cube + Vec3::new(0.0, 2.0, 0.0));
+        let toward = dest - cube;
+        let action = if toward.x.abs() > toward.z.abs() {
+            if toward.x > 0.0 { Action::Right } else { Action::Left }
+        } else if toward.z > 0.0 {
+            Action::Forward
+        } else {
+            Action::Backward
+        };
+        let p0 = env.world().uavs[0].position;
+        let (r, ev) = step(&mut env, &[action, H]);
+        assert!(ev.is_empty(), "{ev:?}");
+        let p1 = env.world().uavs[0].position;
+        let goal = if waits { cube } else { dest };
+        let expect = 0.5 * (distance(p0, goal) - distance(p1, goal));
+        assert!((r[0] - expect).abs() < 1e-6, "waits {waits}: {} vs {expect}", r[0]);
+        assert!(if waits { r[0] < 0.0 } else { r[0] > 0.0 }, "waits {waits}: {}", r[0]);
+
+        // A partner joins while UAV 0 still drifts toward the destination.
+        // With the option both are now drawn to the destination and the
+        // step of the switch pays no driving reward (d_prev restarts);
+        // without it UAV 0's target is unchanged and the drift is paid.
+        place(&mut env, 1, cube + Vec3::new(0.92, 0.0, 0.0));
+        let (r, ev) = step(&mut env, &[H, H]);
+        assert!(matches!(ev[..], [Event::BigPaired { first: 0, second: 1, .. }]), "{ev:?}");
+        assert_eq!(r[1], 20.0);
+        if waits {
+            assert_eq!(r[0], 10.0);
+        } else {
+            assert!(r[0] > 10.0, "{}", r[0]);
+        }
+        assert_eq!(target(&env), dest);
+    }
 }
 
 /// The motor cut-off (when enabled) trips on a contact's relative speed

@@ -28,6 +28,11 @@ pub struct EnvArgs {
     /// Big cargo per episode [default: 100].
     #[arg(long)]
     pub max_big: Option<u32>,
+    /// Draw a lone big-cargo holder's driving reward to its cube instead of
+    /// the destination it cannot reach alone (a deviation from the paper's
+    /// rewards; see `EnvConfig::lone_holder_waits`).
+    #[arg(long)]
+    pub lone_holder_waits: bool,
 }
 
 impl EnvArgs {
@@ -55,6 +60,9 @@ impl EnvArgs {
         if let Some(v) = episode_len {
             cfg.episode_len = v;
         }
+        if self.lone_holder_waits {
+            cfg.lone_holder_waits = true;
+        }
         cfg.validate().context("invalid environment config")?;
         Ok(cfg)
     }
@@ -80,6 +88,9 @@ mod tests {
         let args = EnvArgs { config: Some(file.clone()), buildings: Some(5), ..EnvArgs::default() };
         let cfg = args.resolve(Some(300)).unwrap();
         assert_eq!((cfg.num_agents, cfg.num_buildings, cfg.episode_len), (3, 5, 300));
+        assert!(!cfg.lone_holder_waits);
+        let waits = EnvArgs { lone_holder_waits: true, ..args.clone() };
+        assert!(waits.resolve(None).unwrap().lone_holder_waits);
         assert_eq!(cfg.obs_scaling, fmaac_core::ObsScaling::Scaled);
 
         std::fs::write(&file, r#"{"num_agent": 3}"#).unwrap();

@@ -10,7 +10,7 @@ use fmaac_web::{Playground, scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-const NAMES: [&str; 11] = [
+const NAMES: [&str; 12] = [
     "num_agents",
     "map_size",
     "num_buildings",
@@ -21,6 +21,7 @@ const NAMES: [&str; 11] = [
     "obs_scaling",
     "arena_margin",
     "motor_cutoff",
+    "lone_holder_waits",
     "speed",
 ];
 
