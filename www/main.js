@@ -6,6 +6,7 @@
 import init, { Playground } from './pkg/fmaac_web.js';
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { BUILT_IN, WORLD, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
 
 const ACTIONS = ['hover', '+z fwd', '-z back', '+x right', '-x left', 'up', 'down'];
 // Colours of the paper's Fig. 8.
@@ -19,17 +20,45 @@ const $ = (id) => document.getElementById(id);
 const state = { paused: false, stepOnce: false, showRays: false, selected: -1, history: [], frameMs: 0, stepMs: 0,
   renderMs: 0, frames: 0 };
 
-function showError(message) {
-  $('error').textContent = message ? String(message) : '';
+// What the page has to say, by source: the knobs' own errors (one per
+// knob, until it is mended), what a link got wrong (until the next change),
+// and the last other error.
+const messages = { knobs: new Map(), link: [], other: '' };
+
+function showMessages() {
+  const all = [...messages.knobs.values(), ...messages.link, messages.other].filter(Boolean);
+  $('error').textContent = all.join('\n');
 }
 
-function worldConfig() {
-  const form = new FormData($('world'));
+function showError(message) {
+  messages.other = message ? String(message) : '';
+  showMessages();
+}
+
+const knobInput = (knob) => $('world').elements[knob.field];
+
+function markKnob(knob, message) {
+  const input = knobInput(knob);
+  if (message) messages.knobs.set(knob.field, message);
+  else messages.knobs.delete(knob.field);
+  input.classList.toggle('invalid', Boolean(message));
+  input.setAttribute('aria-invalid', message ? 'true' : 'false');
+}
+
+// The world the form asks for. A knob whose text is not valid is marked
+// and keeps its last applied value (`applied`), so the other knobs still
+// work while it is being mended.
+function worldConfig(applied) {
   const cfg = {};
-  for (const key of ['num_agents', 'num_buildings', 'map_size', 'max_small', 'max_big', 'episode_len']) {
-    cfg[key] = Number(form.get(key));
+  let seed = applied.seed;
+  for (const knob of WORLD) {
+    const r = check(knob, knobInput(knob).value);
+    markKnob(knob, r.error);
+    const value = r.error ? applied[knob.field] : r.value;
+    if (knob.field === 'seed') seed = value;
+    else cfg[knob.field] = value;
   }
-  return { cfg, seed: Number(form.get('seed')) >>> 0 };
+  return { cfg, seed };
 }
 
 // ---------------------------------------------------------------- scene
@@ -284,36 +313,94 @@ function showProbs(pg, memory) {
 async function main() {
   const wasm = await init();
   const memory = wasm.memory;
-  const { cfg, seed } = worldConfig();
+  // The link first: its valid values fill the knobs, the rest is reported
+  // and left at the defaults.
+  const link = parseHash(location.hash);
+  messages.link = link.problems;
+  for (const knob of WORLD) {
+    knobInput(knob).value = String(link.values[knob.key] ?? knob.def);
+  }
+  if (link.values.speed !== undefined) $('speed').value = String(link.values.speed);
+  $('speed-out').textContent = $('speed').value;
+  $('sample').checked = link.values.sample === 1;
+  $('rays').checked = link.values.rays === 1;
+  state.showRays = $('rays').checked;
+  const applied = Object.fromEntries(WORLD.map((k) => [k.field, k.def]));
+  const { cfg, seed } = worldConfig(applied);
   const pg = new Playground(JSON.stringify(cfg), seed);
+  Object.assign(applied, cfg, { seed });
+  pg.set_sampling($('sample').checked);
   const view = makeScene();
   if (view) view.setMap(pg.map_size());
 
+  // The link of what runs now: the applied world (not a knob's invalid
+  // text), the run knobs, and the policy when a link can name it (a
+  // bundled file or a built-in one; a file from disk cannot travel).
+  const linkPolicy = () => {
+    const name = pg.policy_name();
+    if (name === 'file') return state.bundledFile ?? undefined;
+    return Object.keys(BUILT_IN).find((k) => BUILT_IN[k] === name);
+  };
+  const updateLink = () => {
+    const values = Object.fromEntries(WORLD.map((k) => [k.key, applied[k.field]]));
+    Object.assign(values, { speed: Number($('speed').value), sample: $('sample').checked ? 1 : 0,
+      rays: $('rays').checked ? 1 : 0, policy: linkPolicy() });
+    const hash = formatHash(values);
+    state.hash = hash;
+    history.replaceState(null, '', hash);
+    $('link').value = location.href;
+  };
+  // A hash typed into the address bar (not one this page wrote) is a new
+  // link: open it.
+  window.addEventListener('hashchange', () => { if (location.hash !== state.hash) location.reload(); });
+
   const applyWorld = () => {
-    const { cfg: next, seed: s } = worldConfig();
+    messages.link = [];
+    const { cfg: next, seed: s } = worldConfig(applied);
+    // Only a mistake in a knob: the running scene goes on as it was.
+    const same = WORLD.every((k) => (k.field === 'seed' ? s : next[k.field]) === applied[k.field]);
+    if (same && messages.knobs.size > 0) {
+      showMessages();
+      return;
+    }
     try {
       pg.configure(JSON.stringify(next));
       pg.reset(s);
+      Object.assign(applied, next, { seed: s });
       state.history = [];
       if (view) view.setMap(pg.map_size());
       showError('');
     } catch (e) {
-      showError(e.message ?? e);
+      // The environment's own checks (e.g. more buildings than the map
+      // holds) name a field: say it with the knob's label and mark it.
+      const about = knobOfConfigError(e.message ?? e);
+      if (about) {
+        markKnob(about.knob, `${about.message}; the scene keeps its last valid settings`);
+        showError('');
+      } else {
+        showError(e.message ?? e);
+      }
     }
+    updateLink();
   };
   $('world').addEventListener('submit', (e) => { e.preventDefault(); applyWorld(); });
   $('world').addEventListener('change', applyWorld);
   $('policy').addEventListener('change', () => {
     try {
       pg.set_policy($('policy').value);
+      if ($('policy').value !== 'file') {
+        state.bundledFile = undefined;
+        $('bundled').value = '';
+      }
       state.history = [];
       showError('');
     } catch (e) {
       showError(e.message ?? e);
       $('policy').value = pg.policy_name();
     }
+    updateLink();
   });
-  const loadBytes = (bytes, name) => {
+  const loadBytes = (bytes, name, bundled = false) => {
     try {
       const info = JSON.parse(pg.load_policy(bytes));
       $('policy').querySelector('option[value=file]').disabled = false;
@@ -323,10 +410,16 @@ async function main() {
       const periodText = info.decision_period > 1 ? `, decides every ${info.decision_period} steps` : '';
       $('policy-info').textContent =
         `${name}: ${info.algorithm}, ${actorsText}, ${info.episodes} training episodes${periodText}${evalText}`;
+      state.bundledFile = bundled ? name : undefined;
+      if (!bundled) $('bundled').value = '';
       state.history = [];
       showError('');
+      return true;
     } catch (e) {
       showError(`Could not load ${name}: ${e.message ?? e}`);
+      return false;
+    } finally {
+      updateLink();
     }
   };
   $('policy-file').addEventListener('change', async () => {
@@ -335,33 +428,72 @@ async function main() {
   });
   const loadBundled = async (file) => {
     const r = await fetch(`policies/${file}`);
-    if (r.ok) loadBytes(new Uint8Array(await r.arrayBuffer()), file);
-    else showError(`Could not fetch ${file}: HTTP ${r.status}`);
+    if (r.ok) return loadBytes(new Uint8Array(await r.arrayBuffer()), file, true);
+    showError(`Could not fetch ${file}: HTTP ${r.status}`);
+    return false;
   };
   // policies/index.json lists the bundled policy files; the one marked
-  // `default` (the trained F-MAAC policy) drives the UAVs from the start.
-  fetch('policies/index.json').then((r) => (r.ok ? r.json() : [])).then(async (list) => {
-    if (!Array.isArray(list) || list.length === 0) return;
-    $('bundled').replaceChildren(new Option('(choose)', ''), ...list.map((p) => new Option(p.label, p.file)));
-    const first = list.find((p) => p.default);
+  // `default` (the trained F-MAAC policy) drives the UAVs from the start,
+  // unless the link names a policy: `planner`, `random` or a bundled file.
+  const startPolicy = async () => {
+    const list = await fetch('policies/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []);
+    const files = Array.isArray(list) ? list : [];
+    if (files.length > 0) {
+      $('bundled').replaceChildren(new Option('(choose)', ''), ...files.map((p) => new Option(p.label, p.file)));
+    }
+    const wanted = link.values.policy;
+    if (wanted && BUILT_IN[wanted]) {
+      pg.set_policy(BUILT_IN[wanted]);
+      $('policy').value = BUILT_IN[wanted];
+      $('bundled').value = '';
+      return;
+    }
+    if (wanted && files.some((p) => p.file === wanted)) {
+      $('bundled').value = wanted;
+      if (await loadBundled(wanted)) return;
+    } else if (wanted) {
+      const names = ['planner', 'random', ...files.map((p) => p.file)].join(', ');
+      messages.link.push(`policy "${wanted}" in the link is none of ${names}; using the default policy`);
+      showMessages();
+    }
+    const first = files.find((p) => p.default);
     if (first) {
       $('bundled').value = first.file;
       await loadBundled(first.file);
     }
-  }).catch(() => {});
+  };
+  startPolicy().finally(() => {
+    updateLink();
+    document.body.dataset.policyReady = 'true';
+  });
   $('bundled').addEventListener('change', async () => {
     const file = $('bundled').value;
     if (file) await loadBundled(file);
   });
-  $('sample').addEventListener('change', () => pg.set_sampling($('sample').checked));
+  $('sample').addEventListener('change', () => { pg.set_sampling($('sample').checked); updateLink(); });
   $('pause').addEventListener('click', () => {
     state.paused = !state.paused;
     $('pause').textContent = state.paused ? 'Play' : 'Pause';
   });
   $('step').addEventListener('click', () => { state.stepOnce = true; });
-  $('reset').addEventListener('click', () => { pg.reset(worldConfig().seed); state.history = []; });
-  $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; });
-  $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; });
+  $('reset').addEventListener('click', () => { pg.reset(applied.seed); state.history = []; });
+  $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; updateLink(); });
+  $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; updateLink(); });
+  $('copy-link').addEventListener('click', async () => {
+    updateLink();
+    $('link').select();
+    try {
+      await navigator.clipboard.writeText(location.href);
+      $('copy-link').textContent = 'Copied';
+    } catch {
+      // No clipboard (an insecure origin, or denied): the link is selected
+      // in the field for a manual copy.
+      $('copy-link').textContent = 'Select and copy';
+    }
+    setTimeout(() => { $('copy-link').textContent = 'Copy link'; }, 1500);
+  });
+  updateLink();
+  showMessages();
   if (view) {
     const ray = new THREE.Raycaster();
     view.renderer.domElement.addEventListener('click', (e) => {

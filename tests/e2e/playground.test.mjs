@@ -2,7 +2,9 @@
 // playwright-core: it loads without console errors, draws a non-blank
 // canvas, starts on the policy its index marks as default (the bundled
 // F-MAAC policy, which delivers cargo there), reacts to the
-// UAV knob, survives a corrupt policy file, and meets its frame budget.
+// UAV knob, says what is wrong with a knob in its own words, restores a
+// scene from its link, survives a corrupt policy file, and meets its frame
+// budget.
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
 // to target-e2e/.
 
@@ -113,8 +115,120 @@ test('the UAV knob changes the UAV count', async () => {
   await page.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '12');
   await page.fill('input[name=num_agents]', '0');
   await page.dispatchEvent('input[name=num_agents]', 'change');
-  await page.waitForFunction(() => document.querySelector('#error').textContent.includes('num_agents'));
+  await page.waitForFunction(() => document.querySelector('#error').textContent
+    .includes('UAVs must be a whole number from 1 to 64, not 0'));
   assert.equal(await page.textContent('#stat-uavs'), '12', 'an invalid knob keeps the running world');
+  await page.fill('input[name=num_agents]', '12');
+  await page.dispatchEvent('input[name=num_agents]', 'change');
+  await page.waitForFunction(() => document.querySelector('#error').textContent === '');
+});
+
+test("a knob's error names the knob and its range, marks it, and leaves the other knobs working", async () => {
+  const error = () => page.textContent('#error');
+  const before = await stepCount();
+  await page.fill('input[name=num_buildings]', '-1');
+  await page.dispatchEvent('input[name=num_buildings]', 'change');
+  await page.waitForFunction(() => document.querySelector('#error').textContent.includes('Buildings'));
+  assert.equal(await error(), 'Buildings must be a whole number from 0 to 100, not -1');
+  assert.equal(await page.getAttribute('input[name=num_buildings]', 'aria-invalid'), 'true');
+  // The scene keeps running: no new episode.
+  await page.waitForFunction((b) => Number(document.querySelector('#stat-steps').textContent.split(' ')[0]) > b + 5,
+    before);
+  // Another knob still applies, and the marked one keeps saying what is wrong.
+  await page.fill('input[name=num_agents]', '7');
+  await page.dispatchEvent('input[name=num_agents]', 'change');
+  await page.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '7');
+  assert.equal(await error(), 'Buildings must be a whole number from 0 to 100, not -1');
+  assert.equal(await page.evaluate(() => window.fmaac.playground.num_buildings()), 3, 'the last valid Buildings');
+  // A value in range that the map cannot hold: the environment's own
+  // check, told with the knob's label. (Map 9: 81 cells.)
+  await page.fill('input[name=num_buildings]', '3');
+  await page.fill('input[name=map_size]', '9');
+  await page.dispatchEvent('input[name=map_size]', 'change');
+  await page.waitForFunction(() => document.querySelector('#error').textContent === '');
+  await page.fill('input[name=num_buildings]', '100');
+  await page.dispatchEvent('input[name=num_buildings]', 'change');
+  await page.waitForFunction(() => document.querySelector('#error').textContent.startsWith('Buildings does not fit'));
+  assert.equal(await page.getAttribute('input[name=num_buildings]', 'aria-invalid'), 'true');
+  assert.equal(await page.evaluate(() => window.fmaac.playground.num_buildings()), 3);
+  await page.fill('input[name=num_buildings]', '3');
+  await page.fill('input[name=map_size]', '13');
+  await page.fill('input[name=num_agents]', '5');
+  await page.dispatchEvent('input[name=num_agents]', 'change');
+  await page.waitForFunction(() => document.querySelector('#error').textContent === '');
+  assert.equal(await page.getAttribute('input[name=num_buildings]', 'aria-invalid'), 'false');
+});
+
+/// A fresh page opened at `hash`, once its policy is chosen.
+async function openLink(hash) {
+  const other = await browser.newPage({ viewport: { width: 960, height: 540 } });
+  const errors = [];
+  other.on('pageerror', (e) => errors.push(String(e)));
+  await other.goto(`${url}${hash}`);
+  await other.waitForSelector('body[data-policy-ready=true]', { state: 'attached', timeout: 30_000 });
+  return { other, errors };
+}
+
+test('a link restores the scene it names', async () => {
+  const { other, errors } = await openLink('#uavs=8&seed=3&policy=planner&speed=4');
+  try {
+    await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '8');
+    assert.equal(await other.inputValue('#policy'), 'heuristic');
+    assert.equal(await other.inputValue('#speed'), '4');
+    assert.equal(await other.inputValue('input[name=seed]'), '3');
+    assert.equal(await other.textContent('#error'), '');
+    assert.match(other.url(), /#uavs=8&buildings=3&map=13&small=100&big=100&steps=3000&seed=3&speed=4&sample=0&rays=0&policy=planner$/);
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
+test('a link with an invalid value says so and runs on the default', async () => {
+  const { other, errors } = await openLink('#uavs=banana&policy=nobody.safetensors');
+  try {
+    await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '5');
+    const message = await other.textContent('#error');
+    assert.match(message, /UAVs must be a whole number from 1 to 64, not "banana" \(from the link\); using 5/);
+    assert.match(message, /policy "nobody.safetensors" in the link is none of planner, random, fmaac.safetensors/);
+    assert.equal(await other.inputValue('#bundled'), 'fmaac.safetensors', 'the default policy flies');
+    const before = Number((await other.textContent('#stat-steps')).split(' ')[0]);
+    await other.waitForTimeout(500);
+    assert.ok(Number((await other.textContent('#stat-steps')).split(' ')[0]) > before, 'it runs');
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
+test('a copied link reproduces the same Score after the same number of steps', async () => {
+  // Paused (speed 0), so both pages take exactly the steps asked for.
+  const first = await openLink('#uavs=6&buildings=4&seed=11&speed=0&sample=1&policy=maac.safetensors');
+  const run = (p) => p.evaluate(() => {
+    window.fmaac.playground.step(1500);
+    const s = window.fmaac.playground.stats();
+    const r = { steps: s.steps, score: s.score, collisions: s.collisions, big: s.big };
+    s.free();
+    return r;
+  });
+  try {
+    await first.other.click('#copy-link');
+    const copied = await first.other.inputValue('#link');
+    assert.match(copied, /sample=1&rays=0&policy=maac.safetensors$/);
+    const a = await run(first.other);
+    const second = await openLink(new URL(copied).hash);
+    try {
+      const b = await run(second.other);
+      figures.link_replay = a;
+      assert.equal(a.steps, 1500);
+      assert.deepEqual(b, a);
+      assert.deepEqual([...first.errors, ...second.errors], []);
+    } finally {
+      await second.other.close();
+    }
+  } finally {
+    await first.other.close();
+  }
 });
 
 test('the policy index.json marks as default drives the UAVs from the start', async () => {

@@ -1,0 +1,42 @@
+// The playground's knob table and links (www/knobs.js), without a browser.
+
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { WORLD, check, formatHash, knobOfConfigError, parseHash } from '../../www/knobs.js';
+
+const knob = (key) => WORLD.find((k) => k.key === key);
+
+test('a knob accepts whole numbers in its range and names itself and the range otherwise', () => {
+  assert.deepEqual(check(knob('buildings'), ' 7 '), { value: 7 });
+  assert.deepEqual(check(knob('buildings'), '-1'), { error: 'Buildings must be a whole number from 0 to 100, not -1' });
+  assert.deepEqual(check(knob('uavs'), '2.5'), { error: 'UAVs must be a whole number from 1 to 64, not "2.5"' });
+  assert.deepEqual(check(knob('uavs'), ''), { error: 'UAVs must be a whole number from 1 to 64, not ""' });
+  assert.deepEqual(check(knob('seed'), '4294967295'), { value: 4294967295 });
+});
+
+test('a link keeps its valid values and explains each invalid one', () => {
+  const { values, problems } = parseHash('#uavs=banana&seed=3&policy=planner&speed=4&rays=2&colour=red');
+  assert.deepEqual(values, { seed: 3, policy: 'planner', speed: 4 });
+  assert.equal(problems.length, 3);
+  assert.match(problems[0], /^UAVs must be a whole number from 1 to 64, not "banana" \(from the link\); using 5$/);
+  assert.match(problems[1], /^Show ray-cast sensor must be a whole number from 0 to 1, not 2/);
+  assert.match(problems[2], /"colour" in the link is not a knob/);
+  assert.deepEqual(parseHash(''), { values: {}, problems: [] });
+});
+
+test('a formatted link parses back to the same state', () => {
+  const state = { uavs: 8, buildings: 0, map: 9, small: 10, big: 20, steps: 500, seed: 42, speed: 3, sample: 1,
+    rays: 0, policy: 'fmaac.safetensors' };
+  const hash = formatHash(state);
+  assert.equal(hash, '#uavs=8&buildings=0&map=9&small=10&big=20&steps=500&seed=42&speed=3&sample=1&rays=0'
+    + '&policy=fmaac.safetensors');
+  assert.deepEqual(parseHash(hash), { values: state, problems: [] });
+});
+
+test("the environment's config errors are told with the knob's label", () => {
+  const r = knobOfConfigError('invalid config: num_buildings does not fit: the map has 4 cells but 2 hubs, the '
+    + 'buildings and one destination need 103');
+  assert.equal(r.knob.key, 'buildings');
+  assert.match(r.message, /^Buildings does not fit: the map has 4 cells/);
+  assert.equal(knobOfConfigError('no policy file loaded'), null);
+});

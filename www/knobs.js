@@ -1,0 +1,90 @@
+// The page's knobs and the link that holds them: what each is called in
+// the URL hash, its valid range, and how a value is checked. Pure functions
+// with no DOM, so node's test runner checks them directly
+// (tests/e2e/knobs.test.mjs) and the page and its links agree by
+// construction.
+
+// World knobs: `key` is the name in the link, `field` the EnvConfig field
+// (or `seed`), `label` the name on the page. The ranges are the form's.
+export const WORLD = [
+  { key: 'uavs', field: 'num_agents', label: 'UAVs', min: 1, max: 64, def: 5 },
+  { key: 'buildings', field: 'num_buildings', label: 'Buildings', min: 0, max: 100, def: 3 },
+  { key: 'map', field: 'map_size', label: 'Map size', min: 2, max: 40, def: 13 },
+  { key: 'small', field: 'max_small', label: 'Max small cargo', min: 0, max: 1000, def: 100 },
+  { key: 'big', field: 'max_big', label: 'Max big cargo', min: 0, max: 1000, def: 100 },
+  { key: 'steps', field: 'episode_len', label: 'Episode steps', min: 1, max: 100000, def: 3000 },
+  { key: 'seed', field: 'seed', label: 'Seed', min: 0, max: 4294967295, def: 1 },
+];
+
+// Run knobs that are not part of the world.
+export const RUN = [
+  { key: 'speed', label: 'Steps per frame', min: 0, max: 50, def: 1 },
+  { key: 'sample', label: 'Sample actions', min: 0, max: 1, def: 0 },
+  { key: 'rays', label: 'Show ray-cast sensor', min: 0, max: 1, def: 0 },
+];
+
+// Who flies when the link names no policy: the bundled default.
+export const POLICY_KEY = 'policy';
+// Names of the built-in drivers in links, and the page's names for them.
+export const BUILT_IN = { planner: 'heuristic', random: 'random' };
+
+const byField = new Map(WORLD.map((k) => [k.field, k]));
+
+// Checks one knob's text. Returns { value } or { error } in the page's
+// words: the knob's label and its valid range.
+export function check(knob, text) {
+  const s = String(text).trim();
+  const range = `a whole number from ${knob.min} to ${knob.max}`;
+  if (!/^-?\d+$/.test(s)) return { error: `${knob.label} must be ${range}, not "${s}"` };
+  const value = Number(s);
+  if (value < knob.min || value > knob.max) return { error: `${knob.label} must be ${range}, not ${s}` };
+  return { value };
+}
+
+// The knob a message of the environment's config check is about: its
+// messages start with the EnvConfig field they reject ("num_buildings does
+// not fit: ..."). Returns { knob, message } with the field named by its
+// label, or null when no knob is named.
+export function knobOfConfigError(message) {
+  const text = String(message).replace(/^invalid config:\s*/, '');
+  const field = text.match(/^([a-z_]+)\b/)?.[1];
+  const knob = field && byField.get(field);
+  return knob ? { knob, message: `${knob.label}${text.slice(field.length)}` } : null;
+}
+
+// Reads a link's hash ("#uavs=8&seed=3&policy=planner"). Every value that
+// is not valid is left out of `values` and explained in `problems`, so the
+// page runs on the defaults for those.
+export function parseHash(hash) {
+  const params = new URLSearchParams(String(hash).replace(/^#/, ''));
+  const values = {};
+  const problems = [];
+  const known = new Map([...WORLD, ...RUN].map((k) => [k.key, k]));
+  for (const [key, text] of params) {
+    if (key === POLICY_KEY) {
+      if (text.trim() === '') problems.push('policy in the link is empty; using the default policy');
+      else values.policy = text.trim();
+      continue;
+    }
+    const knob = known.get(key);
+    if (!knob) {
+      problems.push(`"${key}" in the link is not a knob of this page; ignored`);
+      continue;
+    }
+    const r = check(knob, text);
+    if (r.error) problems.push(`${r.error} (from the link); using ${knob.def}`);
+    else values[key] = r.value;
+  }
+  return { values, problems };
+}
+
+// The hash of a page state: { uavs, ..., seed, speed, sample, rays, policy }.
+// Keys keep the table's order so equal states give equal links.
+export function formatHash(state) {
+  const params = new URLSearchParams();
+  for (const k of [...WORLD, ...RUN]) {
+    if (state[k.key] !== undefined) params.set(k.key, String(state[k.key]));
+  }
+  if (state.policy) params.set(POLICY_KEY, state.policy);
+  return `#${params.toString()}`;
+}
