@@ -159,6 +159,10 @@ pub fn run_label(cfg: &TrainConfig) -> String {
             (from, ramp) => format!("crash{}@{from}+{ramp}", cfg.collision_penalty),
         },
     );
+    lever(cfg.env.lone_holder_waits, "wait".into());
+    if let Some(n) = cfg.train_max_small {
+        lever(true, format!("small{n}"));
+    }
     if let Hyper::Maac(h) = &cfg.hyper {
         lever(h.shared, "shared".into());
         lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));
@@ -455,6 +459,9 @@ mod tests {
             (h.shared, h.target_entropy) = (true, Some(1.0));
         }
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 shared H1");
+        c.env.lone_holder_waits = true;
+        c.train_max_small = Some(10);
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait small10 shared H1");
     }
 
     #[test]

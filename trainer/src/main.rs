@@ -243,6 +243,12 @@ struct TrainArgs {
     /// --collision-penalty [default: 0, at once].
     #[arg(long, value_name = "EPISODES")]
     collision_penalty_ramp: Option<u64>,
+    /// Small cargo per training episode instead of the env's --max-small:
+    /// training episodes end with only big cargo left, as long evaluations
+    /// do; the final evaluation and the policy file keep the env's
+    /// [default: the env's].
+    #[arg(long, value_name = "N")]
+    train_max_small: Option<u32>,
     /// Parameter sharing (MAAC, F-MAAC): one actor for every UAV (its
     /// policy file drives any team size) and the critic's per-agent parts
     /// shared.
@@ -354,6 +360,9 @@ impl TrainArgs {
         set!(collision_penalty <- collision_penalty);
         set!(collision_penalty_from <- collision_penalty_from);
         set!(collision_penalty_ramp <- collision_penalty_ramp);
+        if self.train_max_small.is_some() {
+            c.train_max_small = self.train_max_small;
+        }
         c.validate()?;
         Ok(c)
     }

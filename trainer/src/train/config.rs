@@ -164,6 +164,13 @@ pub struct TrainConfig {
     /// once), so the critic's targets do not jump.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub collision_penalty_ramp: u64,
+    /// Small cargo per training episode, in place of `env.max_small`
+    /// (None: the env's). With fewer, each training episode ends in a
+    /// stretch where only big cargo waits, as a 3000-step evaluation does
+    /// once its 100 small cubes are gone, so pairs are worth learning.
+    /// Evaluation and the policy file keep `env`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_max_small: Option<u32>,
 }
 
 fn one() -> u32 {
@@ -217,6 +224,7 @@ impl TrainConfig {
             collision_penalty: 0.0,
             collision_penalty_from: 0,
             collision_penalty_ramp: 0,
+            train_max_small: None,
         }
     }
 
@@ -248,6 +256,11 @@ impl TrainConfig {
             Hyper::Ddpg(h) => h.tau = 0.01,
         }
         c
+    }
+
+    /// The environment the rollouts play: `env`, with `train_max_small`.
+    pub fn rollout_env(&self) -> EnvConfig {
+        EnvConfig { max_small: self.train_max_small.unwrap_or(self.env.max_small), ..self.env.clone() }
     }
 
     /// The learner's discount per decision.
@@ -424,6 +437,18 @@ mod tests {
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, TrainConfig::paper(Algo::Fmaac));
         assert!(serde_json::from_str::<TrainConfig>(&json.replace("\"batch\"", "\"batchh\"")).is_err());
+    }
+
+    #[test]
+    fn train_max_small_changes_the_rollouts_env_only() {
+        let c = TrainConfig { train_max_small: Some(10), ..TrainConfig::five_uav(Algo::Maac) };
+        assert_eq!((c.rollout_env().max_small, c.env.max_small), (10, 100));
+        assert_eq!(EnvConfig { max_small: 100, ..c.rollout_env() }, c.env);
+        let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(back.train_max_small, Some(10));
+        let plain = TrainConfig::five_uav(Algo::Maac);
+        assert_eq!(plain.rollout_env(), plain.env);
+        assert!(!serde_json::to_string(&plain).unwrap().contains("train_max_small"), "off: left out of config.json");
     }
 
     #[test]

@@ -263,7 +263,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         start_actors(&cfg, learner.as_mut(), path)?;
     }
     let mut buffer = ReplayBuffer::new(n, layout.len(), cfg.buffer);
-    let mut rollouts = Rollouts::new(&cfg.env, cfg.envs, learner.export_actors()?, cfg.protocol())?;
+    let mut rollouts = Rollouts::new(&cfg.rollout_env(), cfg.envs, learner.export_actors()?, cfg.protocol())?;
     let mut log = fs::OpenOptions::new()
         .append(true)
         .create(true)
@@ -293,7 +293,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
     while progress.episodes < cfg.episodes {
         let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
         if rollouts.len() != k {
-            rollouts = Rollouts::new(&cfg.env, k, learner.export_actors()?, cfg.protocol())?;
+            rollouts = Rollouts::new(&cfg.rollout_env(), k, learner.export_actors()?, cfg.protocol())?;
         }
         rollouts.reset(cfg.seed, progress.episodes, cfg.guided_envs(progress.episodes));
         rollouts.set_protocol(cfg.protocol_at(progress.episodes));
