@@ -308,6 +308,72 @@ function showProbs(pg, memory) {
   }));
 }
 
+// What the selected UAV senses: its observation, float by float, as the
+// policy reads it, grouped by sensor (ray-cast, INS, RADAR). The rows are
+// built once per UAV count and sensor layout and updated every frame.
+const senses = { key: '', rows: [], scale: [] };
+
+function buildSenses(pg) {
+  const names = pg.obs_names();
+  const spans = pg.sensor_spans();
+  const bounds = pg.obs_bounds();
+  const d = names.length;
+  // A bar is full at the float's largest magnitude; unbounded floats
+  // (velocities in world units) at 1.
+  senses.scale = names.map((_, i) => {
+    const m = Math.max(Math.abs(bounds[i]), Math.abs(bounds[d + i]));
+    return Number.isFinite(m) && m > 0 ? m : 1;
+  });
+  senses.rows = [];
+  const groups = [['Ray-cast', spans[0], spans[1]], ['INS', spans[2], spans[3]], ['RADAR', spans[4], spans[5]]];
+  $('senses').replaceChildren(...groups.map(([title, start, len]) => {
+    const group = document.createElement('details');
+    group.open = true;
+    const summary = document.createElement('summary');
+    summary.textContent = `${title} (${len})`;
+    group.append(summary);
+    for (let i = start; i < start + len; i++) {
+      const row = document.createElement('div');
+      row.className = 'sense';
+      row.dataset.index = String(i);
+      const label = document.createElement('span');
+      label.textContent = names[i];
+      const holder = document.createElement('div');
+      const fill = document.createElement('div');
+      fill.className = 'fill';
+      holder.append(fill);
+      const value = document.createElement('span');
+      row.append(label, holder, value);
+      group.append(row);
+      senses.rows.push({ row, fill, value });
+    }
+    return group;
+  }));
+}
+
+function showSenses(pg, memory) {
+  const i = state.selected;
+  if (i < 0 || i >= pg.num_agents()) {
+    if (senses.key) $('senses').replaceChildren();
+    senses.key = '';
+    return;
+  }
+  const d = pg.obs_dim();
+  const key = `${pg.num_agents()}/${d}/${pg.map_size()}/${pg.policy_name()}`;
+  if (key !== senses.key) {
+    buildSenses(pg);
+    senses.key = key;
+  }
+  const obs = new Float32Array(memory.buffer, pg.observations_ptr(), pg.num_agents() * d).subarray(i * d, i * d + d);
+  senses.rows.forEach(({ row, fill, value }, k) => {
+    const v = obs[k];
+    row.dataset.value = String(v);
+    fill.style.width = `${Math.min(Math.abs(v) / senses.scale[k], 1) * 100}%`;
+    fill.classList.toggle('neg', v < 0);
+    value.textContent = v.toFixed(2);
+  });
+}
+
 // ---------------------------------------------------------------- main
 
 async function main() {
@@ -502,7 +568,7 @@ async function main() {
       ray.setFromCamera(ndc, view.camera);
       const hit = ray.intersectObject(view.meshes.uavs)[0];
       state.selected = hit ? hit.instanceId : -1;
-      if (!hit) $('selected').textContent = 'Click a UAV to see its action probabilities.';
+      if (!hit) $('selected').textContent = 'Click a UAV to see its action probabilities and what it senses.';
     });
   }
 
@@ -522,6 +588,7 @@ async function main() {
     const t2 = performance.now();
     showStats(pg);
     showProbs(pg, memory);
+    showSenses(pg, memory);
     const t3 = performance.now();
     const k = state.frames < 30 ? 1 / (state.frames + 1) : 1 / 30;
     state.stepMs += (t1 - t0 - state.stepMs) * k;
@@ -535,6 +602,8 @@ async function main() {
   // A small handle for tests and the curious (window.fmaac in the console).
   window.fmaac = {
     playground: pg,
+    // Selects UAV `i` (-1: none) as a click on it would.
+    select: (i) => { state.selected = i; },
     timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames }),
     stepsPerSecond: (steps = 500) => {
       const t = performance.now();

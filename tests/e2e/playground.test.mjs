@@ -3,8 +3,8 @@
 // canvas, starts on the policy its index marks as default (the bundled
 // F-MAAC policy, which delivers cargo there), reacts to the
 // UAV knob, says what is wrong with a knob in its own words, restores a
-// scene from its link, survives a corrupt policy file, and meets its frame
-// budget.
+// scene from its link, shows what a selected UAV senses as the native env
+// computes it, survives a corrupt policy file, and meets its frame budget.
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
 // to target-e2e/.
 
@@ -228,6 +228,33 @@ test('a copied link reproduces the same Score after the same number of steps', a
     }
   } finally {
     await first.other.close();
+  }
+});
+
+test("the sensor view shows the selected UAV's observation as the native env computes it", async () => {
+  // web/tests/fingerprints.json pins UAV 1's observation after 200 planner
+  // steps on the page's default world, seed 3, from the native build.
+  const pinned = JSON.parse(await readFile(join(ROOT, 'web/tests/fingerprints.json'), 'utf8')).planner_observation_200;
+  const expected = [...new Float32Array(new Uint32Array(pinned).buffer)];
+  const { other, errors } = await openLink('#seed=3&policy=planner&speed=0');
+  try {
+    await other.evaluate(() => { window.fmaac.playground.step(200); window.fmaac.select(1); });
+    await other.waitForFunction((n) => document.querySelectorAll('#senses .sense[data-value]').length === n,
+      expected.length);
+    const shown = await other.$$eval('#senses .sense', (rows) => rows.map((r) => ({
+      index: Number(r.dataset.index), value: Number(r.dataset.value), label: r.children[0].textContent })));
+    assert.deepEqual(shown.map((r) => r.value), expected);
+    assert.deepEqual(shown.map((r) => r.index), expected.map((_, i) => i), 'in vector order');
+    assert.equal(shown[27].label, 'x');
+    assert.equal(shown[shown.length - 1].label, 'destination distance');
+    assert.ok(expected.some((v) => v !== 0) && expected.some((v) => v !== 1), 'a real observation');
+    const shot = join(OUT, 'sensors.png');
+    await other.evaluate(() => document.querySelector('#selected').scrollIntoView());
+    await other.screenshot({ path: shot });
+    if (process.env.UPDATE_SCREENSHOT) await copyFile(shot, join(ROOT, 'docs/images/sensors.png'));
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
   }
 });
 

@@ -292,6 +292,43 @@ impl Playground {
         self.probs.as_ptr()
     }
 
+    /// Address of the observations: `num_agents() * obs_dim()` floats, UAV
+    /// by UAV, as the policy reads them (what the sensor view draws).
+    pub fn observations_ptr(&self) -> *const f32 {
+        self.env.observations().as_ptr()
+    }
+
+    /// Floats per UAV observation.
+    pub fn obs_dim(&self) -> u32 {
+        self.env.layout().len() as u32
+    }
+
+    /// Where the sensors sit in an observation: ray-cast start and length,
+    /// INS start and length, RADAR start and length.
+    pub fn sensor_spans(&self) -> Vec<u32> {
+        self.env.layout().sensors().iter().flat_map(|(_, s)| [s.start as u32, s.len as u32]).collect()
+    }
+
+    /// A name for each observation float, in order.
+    pub fn obs_names(&self) -> Vec<String> {
+        self.env.layout().names()
+    }
+
+    /// The lowest then the highest value each observation float can take
+    /// (`2 * obs_dim()` floats), for scaling the sensor view's bars.
+    pub fn obs_bounds(&self) -> Vec<f32> {
+        let (mut low, high) = fmaac_core::sensors::bounds(self.env.layout(), &Scale::for_config(self.env.config()));
+        low.extend(high);
+        low
+    }
+
+    /// UAV `u`'s observation (a copy; empty for no such UAV).
+    pub fn observation(&self, u: u32) -> Vec<f32> {
+        let d = self.env.layout().len();
+        let start = u as usize * d;
+        self.env.observations().get(start..start + d).map(<[f32]>::to_vec).unwrap_or_default()
+    }
+
     /// Floats per UAV in the UAV buffer.
     pub fn uav_stride() -> u32 {
         UAV_STRIDE as u32

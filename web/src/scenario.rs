@@ -44,6 +44,7 @@ pub fn all() -> Result<serde_json::Value, String> {
         "heuristic_1000": heuristic_1000()?,
         "neural_1000": neural_1000()?,
         "neural_held_1000": neural_held_1000()?,
+        "planner_observation_200": planner_observation_200()?,
     }))
 }
 
@@ -67,4 +68,18 @@ pub fn neural_held_1000() -> Result<Vec<u64>, String> {
     let file = PolicyFile::from_bytes(GOLDEN_FUSION).map_err(|e| e.to_string())?;
     let cfg = file.adapt_env(EnvConfig { num_agents: 6, episode_len: 1000, ..EnvConfig::default() });
     play_every(cfg, &mut NeuralPolicy::new(file.actors), ActMode::Sample, 11, 1000, 5)
+}
+
+/// The page's default world (its form's values), as JSON.
+pub const PAGE_WORLD: &str =
+    r#"{"num_agents":5,"num_buildings":3,"map_size":13,"max_small":100,"max_big":100,"episode_len":3000}"#;
+
+/// UAV 1's observation (f32 bits) after 200 steps of the planner in the
+/// playground on the page's default world, seed 3: what the page's sensor
+/// view must show for `#seed=3&policy=planner` after 200 steps.
+pub fn planner_observation_200() -> Result<Vec<u64>, String> {
+    let mut pg = crate::Playground::try_new(PAGE_WORLD, 3).map_err(|e| e.to_string())?;
+    pg.try_set_policy("heuristic").map_err(|e| e.to_string())?;
+    pg.step(200);
+    Ok(pg.observation(1).iter().map(|v| v.to_bits() as u64).collect())
 }

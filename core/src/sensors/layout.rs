@@ -1,5 +1,8 @@
 //! Where each sensor sits in the observation vector.
 
+use alloc::format;
+use alloc::string::String;
+use alloc::vec::Vec;
 use core::ops::Range;
 
 /// Floats of the ray-cast sensor: 9 rays x [building, nothing, fraction].
@@ -72,5 +75,57 @@ impl ObsLayout {
     /// The sensors by name, in vector order.
     pub fn sensors(&self) -> [(&'static str, Span); 3] {
         [("raycast", self.raycast), ("ins", self.ins), ("radar", self.radar)]
+    }
+
+    /// A short name for every float, in vector order ("ray 90 deg
+    /// distance", "vx", "UAV 2 distance", "big hub x", ...): for tables and
+    /// the playground's sensor view.
+    pub fn names(&self) -> Vec<String> {
+        let mut v = Vec::with_capacity(self.len());
+        for a in crate::params::RAY_ANGLES_DEG {
+            for what in ["building", "clear", "distance"] {
+                v.push(format!("ray {a} deg {what}"));
+            }
+        }
+        v.extend(["x", "y", "z", "vx", "vy", "vz", "holds none", "holds small", "holds big"].map(String::from));
+        for k in 1..=self.radar_slots {
+            for what in ["x", "y", "z", "distance", "holds none", "holds small", "holds big"] {
+                v.push(format!("UAV {k} {what}"));
+            }
+        }
+        for pair in [["big hub", "small hub"], ["big cargo", "small cargo"]] {
+            for thing in pair {
+                v.extend(["x", "y", "z"].map(|c| format!("{thing} {c}")));
+            }
+            v.extend(pair.map(|thing| format!("{thing} distance")));
+        }
+        v.extend(["destination x", "destination y", "destination z", "destination distance"].map(String::from));
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_float_has_a_name_in_vector_order() {
+        for slots in [0, 4, 11] {
+            let l = ObsLayout::new(slots);
+            let names = l.names();
+            assert_eq!(names.len(), l.len(), "{slots} slots");
+            assert_eq!(names[0], "ray 90 deg building");
+            assert_eq!(names[26], "ray 270 deg distance");
+            assert_eq!(names[l.ins.start + 3], "vx");
+            assert_eq!(names[l.radar.start + RADAR_SLOT_LEN * slots], "big hub x");
+            assert_eq!(names[l.radar.start + RADAR_SLOT_LEN * slots + 7], "small hub distance");
+            assert_eq!(names[l.radar.start + RADAR_SLOT_LEN * slots + 15], "small cargo distance");
+            assert_eq!(names[l.len() - 1], "destination distance");
+        }
+        let names = ObsLayout::new(4).names();
+        assert_eq!(
+            (names[36].as_str(), names[42].as_str(), names[57].as_str()),
+            ("UAV 1 x", "UAV 1 holds big", "UAV 4 x")
+        );
     }
 }
