@@ -308,6 +308,47 @@ function showProbs(pg, memory) {
   }));
 }
 
+// Keys of a hand-flown UAV, and the action (index) each asks for.
+const KEYS = { w: 1, arrowup: 1, s: 2, arrowdown: 2, d: 3, arrowright: 3, a: 4, arrowleft: 4, e: 5, q: 6 };
+
+// The selected UAV's events in words, newest first.
+function describe(e) {
+  switch (e.type) {
+    case 'collision': return e.with.Uav !== undefined ? `hit UAV ${e.with.Uav}` : 'hit a building';
+    case 'small_picked_up': return 'picked up small cargo';
+    case 'big_first_holder': return 'holds big cargo, waits for a partner';
+    case 'big_paired': return `carries big cargo with UAV ${e.first === state.selected ? e.second : e.first}`;
+    case 'small_delivered': return 'delivered small cargo';
+    case 'big_delivered': return 'delivered big cargo';
+    case 'lone_drop': return 'strayed from its big cargo and dropped it';
+    case 'pair_drop': return 'the pair separated and dropped its big cargo';
+    default: return e.type;
+  }
+}
+
+function showEvents(pg) {
+  const i = state.selected;
+  if (i < 0 || i >= pg.num_agents()) {
+    $('events').replaceChildren();
+    $('uav-return').textContent = '';
+    return;
+  }
+  // A rebuild with fewer UAVs may have ended the hand flight.
+  if ($('pilot').checked && pg.pilot() < 0) $('pilot').checked = false;
+  $('uav-return').textContent = `UAV ${i}'s return this episode: ${pg.uav_return(i).toFixed(1)}`
+    + (pg.pilot() === i ? ' (flown by you)' : '');
+  const log = pg.event_log();
+  if (log === state.logText) return;
+  state.logText = log;
+  $('events').replaceChildren(...JSON.parse(log).reverse().slice(0, 30).map((l) => {
+    const li = document.createElement('li');
+    const sign = l.reward >= 0 ? '+' : '';
+    li.textContent = `step ${l.step}: ${describe(l.event)} (${sign}${l.reward.toFixed(1)})`;
+    if (l.reward < 0) li.className = 'bad';
+    return li;
+  }));
+}
+
 // What the selected UAV senses: its observation, float by float, as the
 // policy reads it, grouped by sensor (ray-cast, INS, RADAR). The rows are
 // built once per UAV count and sensor layout and updated every frame.
@@ -545,6 +586,44 @@ async function main() {
   $('reset').addEventListener('click', () => { pg.reset(applied.seed); state.history = []; });
   $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; updateLink(); });
   $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; updateLink(); });
+  // Selecting a UAV watches its events; the controls go with the selection.
+  const select = (i) => {
+    state.selected = i;
+    pg.watch(i);
+    state.logText = '';
+    $('pilot').disabled = i < 0;
+    if ($('pilot').checked) {
+      if (i < 0) {
+        $('pilot').checked = false;
+        pg.release_controls();
+      } else {
+        pg.take_controls(i);
+      }
+    }
+  };
+  $('pilot').addEventListener('change', () => {
+    if ($('pilot').checked && state.selected >= 0) pg.take_controls(state.selected);
+    else pg.release_controls();
+    $('pilot').blur();
+  });
+  // The last key still held decides: keys pressed in a knob's field do not fly.
+  const held = [];
+  const flying = (e) => pg.pilot() >= 0 && !(e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement);
+  const steer = () => { if (pg.pilot() >= 0) pg.set_pilot_action(held.length ? KEYS[held[held.length - 1]] : 0); };
+  window.addEventListener('keydown', (e) => {
+    const key = e.key.toLowerCase();
+    if (!(key in KEYS) || !flying(e)) return;
+    e.preventDefault();
+    if (!held.includes(key)) held.push(key);
+    steer();
+  });
+  window.addEventListener('keyup', (e) => {
+    const key = e.key.toLowerCase();
+    const at = held.indexOf(key);
+    if (at >= 0) held.splice(at, 1);
+    steer();
+  });
+  window.addEventListener('blur', () => { held.length = 0; steer(); });
   $('copy-link').addEventListener('click', async () => {
     updateLink();
     $('link').select();
@@ -567,7 +646,7 @@ async function main() {
       const ndc = new THREE.Vector2(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
       ray.setFromCamera(ndc, view.camera);
       const hit = ray.intersectObject(view.meshes.uavs)[0];
-      state.selected = hit ? hit.instanceId : -1;
+      select(hit ? hit.instanceId : -1);
       if (!hit) $('selected').textContent = 'Click a UAV to see its action probabilities and what it senses.';
     });
   }
@@ -589,6 +668,7 @@ async function main() {
     showStats(pg);
     showProbs(pg, memory);
     showSenses(pg, memory);
+    showEvents(pg);
     const t3 = performance.now();
     const k = state.frames < 30 ? 1 / (state.frames + 1) : 1 / 30;
     state.stepMs += (t1 - t0 - state.stepMs) * k;
@@ -603,7 +683,7 @@ async function main() {
   window.fmaac = {
     playground: pg,
     // Selects UAV `i` (-1: none) as a click on it would.
-    select: (i) => { state.selected = i; },
+    select,
     timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames }),
     stepsPerSecond: (steps = 500) => {
       const t = performance.now();

@@ -71,3 +71,33 @@ pub enum Event {
         cargo: CargoId,
     },
 }
+
+impl Event {
+    /// Whether UAV `u` takes part in this event (for a collision: is the
+    /// UAV charged; each side of a UAV-UAV contact has its own event).
+    pub fn involves(&self, u: usize) -> bool {
+        match *self {
+            Self::Collision { uav, .. }
+            | Self::SmallPickedUp { uav, .. }
+            | Self::BigFirstHolder { uav, .. }
+            | Self::SmallDelivered { uav, .. }
+            | Self::LoneDrop { uav, .. } => uav == u,
+            Self::BigPaired { first, second, .. }
+            | Self::BigDelivered { first, second, .. }
+            | Self::PairDrop { first, second, .. } => first == u || second == u,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_event_involves_the_uavs_it_names() {
+        let paired = Event::BigPaired { first: 2, second: 4, cargo: CargoId(1) };
+        assert_eq!((0..6).filter(|&u| paired.involves(u)).collect::<alloc::vec::Vec<_>>(), [2, 4]);
+        let hit = Event::Collision { uav: 3, with: Obstacle::Uav(1) };
+        assert!(hit.involves(3) && !hit.involves(1), "the other side has its own event");
+    }
+}

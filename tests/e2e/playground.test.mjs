@@ -4,7 +4,8 @@
 // F-MAAC policy, which delivers cargo there), reacts to the
 // UAV knob, says what is wrong with a knob in its own words, restores a
 // scene from its link, shows what a selected UAV senses as the native env
-// computes it, survives a corrupt policy file, and meets its frame budget.
+// computes it, lets a UAV be flown by keyboard, survives a corrupt policy
+// file, and meets its frame budget.
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
 // to target-e2e/.
 
@@ -252,6 +253,44 @@ test("the sensor view shows the selected UAV's observation as the native env com
     await other.evaluate(() => document.querySelector('#selected').scrollIntoView());
     await other.screenshot({ path: shot });
     if (process.env.UPDATE_SCREENSHOT) await copyFile(shot, join(ROOT, 'docs/images/sensors.png'));
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
+test('a keyboard-flown UAV moves as the keys say, and its events are logged', async () => {
+  const { other, errors } = await openLink('#seed=3&policy=planner&speed=0');
+  // INS position (the planner reads world units).
+  const where = () => other.evaluate(() => [...window.fmaac.playground.observation(2)].slice(27, 30));
+  const step = (n) => other.evaluate((k) => window.fmaac.playground.step(k), n);
+  try {
+    await other.evaluate(() => window.fmaac.select(2));
+    await other.check('#pilot');
+    assert.equal(await other.evaluate(() => window.fmaac.playground.pilot()), 2);
+    await other.keyboard.down('e');
+    await step(40);
+    await other.keyboard.up('e');
+    const [x0, y0, z0] = await where();
+    assert.ok(y0 > 3, `E flies up: y ${y0}`);
+    await other.keyboard.down('d');
+    await step(50);
+    const [x1, , z1] = await where();
+    assert.ok(x1 - x0 > 3 && Math.abs(z1 - z0) < 0.05, `D flies +x: ${x0},${z0} -> ${x1},${z1}`);
+    await other.keyboard.up('d');
+    await other.keyboard.down('ArrowUp');
+    await step(50);
+    const [x2, , z2] = await where();
+    assert.ok(z2 - z1 > 3 && Math.abs(x2 - x1) < z2 - z1, `ArrowUp flies +z (x drifts on): ${x1},${z1} -> ${x2},${z2}`);
+    await other.keyboard.up('ArrowUp');
+    assert.equal(await other.evaluate(() => window.fmaac.playground.actions()[2]), 0, 'no key: hover');
+    // Given back: the planner flies it, and the log fills with its events.
+    await other.uncheck('#pilot');
+    assert.equal(await other.evaluate(() => window.fmaac.playground.pilot()), -1);
+    await step(1500);
+    await other.waitForFunction(() => document.querySelector('#events').children.length > 0);
+    assert.match(await other.textContent('#events'), /step \d+: picked up small cargo \(\+\d/);
+    assert.match(await other.textContent('#uav-return'), /^UAV 2's return this episode: -?\d/);
     assert.deepEqual(errors, []);
   } finally {
     await other.close();

@@ -92,6 +92,25 @@ pub struct Playground {
     bufs: buffers::Buffers,
     /// Why the policy last failed to act, until the next rebuild.
     policy_error: Option<String>,
+    /// A UAV flown by hand, and the action its keys ask for: it overrides
+    /// the policy's action on every step.
+    pilot: Option<(usize, Action)>,
+    /// The UAV whose events are logged, and the log (newest last).
+    watch: Option<usize>,
+    log: std::collections::VecDeque<LogEntry>,
+}
+
+/// Entries the event log keeps.
+const LOG_LEN: usize = 100;
+
+/// One logged event of the watched UAV.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LogEntry {
+    episode: u32,
+    step: u32,
+    event: fmaac_core::Event,
+    /// The watched UAV's whole reward on that step.
+    reward: f32,
 }
 
 /// Why a playground call was refused, in the words JS sees. The fallible
@@ -177,10 +196,13 @@ impl Playground {
             if self.env.is_done() {
                 self.reset(self.seed.wrapping_add(1));
             }
+            // The keys may have changed since the last decision.
+            self.apply_pilot();
             if self.env.step(&self.actions).is_err() {
                 break;
             }
             taken += 1;
+            self.record_events();
             // A file trained with a decision period holds its actions
             // for that many steps, as in training.
             if fmaac_core::policy::decides_at(self.env.steps(), self.period) {
@@ -204,6 +226,61 @@ impl Playground {
             self.actions.fill(Action::Hover);
             self.policy_error = Some(format!("the policy cannot act, so the UAVs hover: {e}"));
         }
+        self.apply_pilot();
+    }
+
+    /// The hand-flown UAV's action over the policy's.
+    fn apply_pilot(&mut self) {
+        if let Some((u, a)) = self.pilot
+            && let Some(slot) = self.actions.get_mut(u)
+        {
+            *slot = a;
+        }
+    }
+
+    /// Flies UAV `u` by hand from now on: it takes the action of
+    /// [`Self::set_pilot_action`] (hover until then) while the policy flies
+    /// the others. The policy's probabilities for it are still computed.
+    pub fn take_controls(&mut self, u: u32) -> Result<(), JsError> {
+        self.try_take_controls(u).map_err(js_error)
+    }
+
+    /// Gives the hand-flown UAV back to the policy.
+    pub fn release_controls(&mut self) {
+        self.pilot = None;
+    }
+
+    /// The action (0..7, see `actions`) the hand-flown UAV takes from the
+    /// next step on.
+    pub fn set_pilot_action(&mut self, action: u8) -> Result<(), JsError> {
+        self.try_set_pilot_action(action).map_err(js_error)
+    }
+
+    /// UAV `u`'s return so far this episode (0 for no such UAV).
+    pub fn uav_return(&self, u: u32) -> f64 {
+        self.env.metrics().returns.get(u as usize).copied().unwrap_or(0.0)
+    }
+
+    /// The hand-flown UAV, or -1.
+    pub fn pilot(&self) -> i32 {
+        self.pilot.map_or(-1, |(u, _)| u as i32)
+    }
+
+    /// Logs the events of UAV `u` (-1: none) from now on, in a fresh log.
+    pub fn watch(&mut self, u: i32) {
+        self.watch = usize::try_from(u).ok();
+        self.log.clear();
+    }
+
+    /// The watched UAV's last events, oldest first, as a JSON array of
+    /// `{episode, step, event: {type, ...}, reward}`.
+    pub fn event_log(&self) -> String {
+        let entries: Vec<serde_json::Value> = self
+            .log
+            .iter()
+            .map(|l| serde_json::json!({"episode": l.episode, "step": l.step, "event": l.event, "reward": l.reward}))
+            .collect();
+        serde_json::Value::Array(entries).to_string()
     }
 
     /// Why the policy last failed to act since it was chosen, if it did.
@@ -373,6 +450,9 @@ impl Playground {
             probs: vec![0.0; n * Action::COUNT],
             bufs: buffers::Buffers::default(),
             policy_error: None,
+            pilot: None,
+            watch: None,
+            log: Default::default(),
         };
         pg.reset(seed);
         Ok(pg)
@@ -412,6 +492,41 @@ impl Playground {
         Ok(summary)
     }
 
+    /// [`Playground::take_controls`]'s work.
+    pub fn try_take_controls(&mut self, u: u32) -> Result<(), PlaygroundError> {
+        let n = self.env.world().uavs.len();
+        if u as usize >= n {
+            return Err(refuse(format!("there is no UAV {u} to fly: the UAVs are 0 to {}", n - 1)));
+        }
+        self.pilot = Some((u as usize, Action::Hover));
+        self.apply_pilot();
+        Ok(())
+    }
+
+    /// [`Playground::set_pilot_action`]'s work.
+    pub fn try_set_pilot_action(&mut self, action: u8) -> Result<(), PlaygroundError> {
+        let a = Action::from_index(action as usize)
+            .ok_or_else(|| refuse(format!("action {action} does not exist: actions are 0 to 6")))?;
+        match &mut self.pilot {
+            Some((_, held)) => *held = a,
+            None => return Err(refuse("no UAV is flown by hand: take the controls of one first")),
+        }
+        self.apply_pilot();
+        Ok(())
+    }
+
+    /// Adds the watched UAV's events of the step just taken to the log.
+    fn record_events(&mut self) {
+        let Some(u) = self.watch else { return };
+        let reward = self.env.rewards().get(u).copied().unwrap_or(0.0);
+        for e in self.env.events().iter().filter(|e| e.involves(u)) {
+            if self.log.len() == LOG_LEN {
+                self.log.pop_front();
+            }
+            self.log.push_back(LogEntry { episode: self.episode, step: self.env.steps(), event: *e, reward });
+        }
+    }
+
     /// Swaps in a new environment and driver, or, on error, nothing.
     fn rebuild(&mut self, base: EnvConfig, driver: String) -> Result<(), PlaygroundError> {
         let (cfg, d, period) = match driver.as_str() {
@@ -437,6 +552,9 @@ impl Playground {
         self.probs = vec![0.0; n * Action::COUNT];
         self.episode = 0;
         self.policy_error = None;
+        self.pilot = self.pilot.filter(|&(u, _)| u < n);
+        self.watch = self.watch.filter(|&u| u < n);
+        self.log.clear();
         self.reset(self.seed);
         Ok(())
     }
