@@ -415,6 +415,29 @@ function showSenses(pg, memory) {
   });
 }
 
+// Per-episode results of a fast-forward: three rows of bars (Score, big
+// cargo, collisions), each scaled to its own largest value.
+function drawEpisodes(episodes) {
+  const c = $('ff-chart');
+  const ctx = c.getContext('2d');
+  ctx.clearRect(0, 0, c.width, c.height);
+  const rows = [['Score', 'score', '#4da3ff'], ['big', 'big', '#d9363e'], ['collisions', 'collisions', '#ffa94d']];
+  const h = c.height / rows.length;
+  ctx.font = '10px system-ui';
+  rows.forEach(([name, key, colour], r) => {
+    const top = r * h;
+    const max = Math.max(1, ...episodes.map((e) => e[key]));
+    const w = (c.width - 70) / Math.max(episodes.length, 1);
+    ctx.fillStyle = colour;
+    episodes.forEach((e, i) => {
+      const bar = (e[key] / max) * (h - 14);
+      ctx.fillRect(66 + i * w, top + h - 4 - bar, Math.max(w - 1, 1), bar);
+    });
+    ctx.fillStyle = '#9aa4b2';
+    ctx.fillText(`${name} (max ${Number.isInteger(max) ? max : max.toFixed(1)})`, 2, top + h / 2 + 3);
+  });
+}
+
 // ---------------------------------------------------------------- main
 
 async function main() {
@@ -510,6 +533,8 @@ async function main() {
   const loadBytes = (bytes, name, bundled = false) => {
     try {
       const info = JSON.parse(pg.load_policy(bytes));
+      // Kept for the fast-forward worker, which loads its own copy.
+      state.policyBytes = bytes;
       $('policy').querySelector('option[value=file]').disabled = false;
       $('policy').value = 'file';
       const evalText = info.eval ? `, eval Score ${info.eval.score_mean.toFixed(1)}` : '';
@@ -586,6 +611,56 @@ async function main() {
   $('reset').addEventListener('click', () => { pg.reset(applied.seed); state.history = []; });
   $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; updateLink(); });
   $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; updateLink(); });
+  // Fast-forward in a Web Worker running the same wasm: the page keeps its
+  // frame rate while whole episodes play.
+  let worker = null;
+  const fastForward = () => {
+    const episodes = check({ label: 'Episodes', min: 1, max: 1000 }, $('ff-episodes').value);
+    if (episodes.error) {
+      $('ff-summary').textContent = episodes.error;
+      return;
+    }
+    const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
+    const policy = pg.policy_name();
+    worker?.terminate();
+    worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+    const results = [];
+    state.fastForward = results;
+    $('ff-run').disabled = true;
+    $('ff-cancel').disabled = false;
+    $('ff-progress').value = 0;
+    $('ff-summary').textContent = `running ${episodes.value} episodes of ${config.episode_len} steps...`;
+    drawEpisodes([]);
+    const finish = (text) => {
+      $('ff-run').disabled = false;
+      $('ff-cancel').disabled = true;
+      $('ff-summary').textContent = text;
+      worker?.terminate();
+      worker = null;
+      document.body.dataset.fastForward = 'done';
+    };
+    worker.onmessage = ({ data }) => {
+      if (data.progress) $('ff-progress').value = data.progress.steps / data.progress.total;
+      if (data.episode) {
+        results.push(data.episode);
+        drawEpisodes(results);
+      }
+      if (data.error) finish(`fast-forward failed: ${data.error}`);
+      if (data.done) {
+        const n = results.length;
+        const mean = (key) => (n ? results.reduce((a, e) => a + e[key], 0) / n : 0);
+        finish(`${data.done.cancelled ? 'cancelled after' : 'done:'} ${n} episodes, mean Score `
+          + `${mean('score').toFixed(2)}, big ${mean('big').toFixed(2)}, collisions ${mean('collisions').toFixed(1)}`);
+      }
+    };
+    worker.onerror = (e) => finish(`fast-forward failed: ${e.message}`);
+    document.body.dataset.fastForward = 'running';
+    worker.postMessage({ run: { config, seed: applied.seed, episodes: episodes.value, policy,
+      bytes: policy === 'file' ? state.policyBytes : undefined, sample: $('sample').checked } });
+  };
+  $('ff-run').addEventListener('click', fastForward);
+  $('ff-cancel').addEventListener('click', () => worker?.postMessage({ cancel: true }));
+
   // Selecting a UAV watches its events; the controls go with the selection.
   const select = (i) => {
     state.selected = i;
@@ -684,6 +759,8 @@ async function main() {
     playground: pg,
     // Selects UAV `i` (-1: none) as a click on it would.
     select,
+    // The last fast-forward's episodes, as they came in.
+    fastForward: () => state.fastForward ?? [],
     timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames }),
     stepsPerSecond: (steps = 500) => {
       const t = performance.now();

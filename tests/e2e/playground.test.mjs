@@ -4,8 +4,9 @@
 // F-MAAC policy, which delivers cargo there), reacts to the
 // UAV knob, says what is wrong with a knob in its own words, restores a
 // scene from its link, shows what a selected UAV senses as the native env
-// computes it, lets a UAV be flown by keyboard, survives a corrupt policy
-// file, and meets its frame budget.
+// computes it, lets a UAV be flown by keyboard, fast-forwards episodes in a
+// worker with the Scores of `trainer eval`, survives a corrupt policy file,
+// and meets its frame budget.
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
 // to target-e2e/.
 
@@ -15,6 +16,7 @@ import { createServer } from 'node:http';
 import { readFile, mkdir, writeFile, copyFile } from 'node:fs/promises';
 import { extname, join, normalize, resolve } from 'node:path';
 import { gzipSync } from 'node:zlib';
+import { execFileSync } from 'node:child_process';
 import { chromium } from 'playwright-core';
 
 const ROOT = resolve(import.meta.dirname, '../..');
@@ -291,6 +293,50 @@ test('a keyboard-flown UAV moves as the keys say, and its events are logged', as
     await other.waitForFunction(() => document.querySelector('#events').children.length > 0);
     assert.match(await other.textContent('#events'), /step \d+: picked up small cargo \(\+\d/);
     assert.match(await other.textContent('#uav-return'), /^UAV 2's return this episode: -?\d/);
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
+test('fast-forward plays episodes off the main thread with the Scores of trainer eval', async () => {
+  // The trainer that `cargo test` built (scripts/test sets FMAAC_TRAINER).
+  const trainer = process.env.FMAAC_TRAINER
+    ?? join(process.env.CARGO_TARGET_DIR ?? join(ROOT, 'target'), 'debug/trainer');
+  const expected = JSON.parse(execFileSync(trainer, ['eval', '--policy', join(WWW, 'policies/maac.safetensors'),
+    '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
+  const { other, errors } = await openLink('#seed=3&steps=3000&speed=1&policy=maac.safetensors');
+  try {
+    await other.fill('#ff-episodes', '5');
+    // Frames of the page's own loop while the worker plays.
+    const probe = other.evaluate(() => new Promise((done) => {
+      const t0 = performance.now();
+      const f0 = window.fmaac.timing().frames;
+      const wait = () => {
+        if (document.body.dataset.fastForward === 'done') {
+          const seconds = (performance.now() - t0) / 1000;
+          done({ seconds, fps: (window.fmaac.timing().frames - f0) / seconds });
+        } else requestAnimationFrame(wait);
+      };
+      requestAnimationFrame(wait);
+    }));
+    await other.click('#ff-run');
+    const { seconds, fps } = await probe;
+    figures.fast_forward_seconds = seconds;
+    figures.fast_forward_page_fps = fps;
+    const got = await other.evaluate(() => window.fmaac.fastForward());
+    assert.deepEqual(got.map((e) => [e.seed, e.score, e.big, e.collisions]),
+      expected.map((e) => [e.seed, e.score, e.big, e.collisions]));
+    assert.ok(expected.some((e) => e.score > 0), 'the policy delivers something');
+    assert.match(await other.textContent('#ff-summary'), /^done: 5 episodes, mean Score/);
+    assert.ok(fps > 30, `the page kept ${fps.toFixed(1)} frames per second over ${seconds.toFixed(2)} s`);
+    // Cancel stops a long run early.
+    await other.fill('#ff-episodes', '1000');
+    await other.click('#ff-run');
+    await other.waitForFunction(() => document.querySelector('#ff-progress').value > 0);
+    await other.click('#ff-cancel');
+    await other.waitForFunction(() => document.body.dataset.fastForward === 'done');
+    assert.match(await other.textContent('#ff-summary'), /^cancelled after \d+ episodes/);
     assert.deepEqual(errors, []);
   } finally {
     await other.close();
