@@ -23,8 +23,10 @@ export const RUN = [
   { key: 'rays', label: 'Show ray-cast sensor', min: 0, max: 1, def: 0 },
 ];
 
-// Who flies when the link names no policy: the bundled default.
-export const POLICY_KEY = 'policy';
+// Who flies (when the link names no policy: the bundled default), and who
+// flies the second pane (none: no second pane). Values: `planner`,
+// `random` or a bundled file's name.
+export const POLICY_KEYS = ['policy', 'policy2'];
 // Names of the built-in drivers in links, and the page's names for them.
 export const BUILT_IN = { planner: 'heuristic', random: 'random' };
 
@@ -61,9 +63,9 @@ export function parseHash(hash) {
   const problems = [];
   const known = new Map([...WORLD, ...RUN].map((k) => [k.key, k]));
   for (const [key, text] of params) {
-    if (key === POLICY_KEY) {
-      if (text.trim() === '') problems.push('policy in the link is empty; using the default policy');
-      else values.policy = text.trim();
+    if (POLICY_KEYS.includes(key)) {
+      if (text.trim() === '') problems.push(`${key} in the link is empty; ignored`);
+      else values[key] = text.trim();
       continue;
     }
     const knob = known.get(key);
@@ -78,13 +80,16 @@ export function parseHash(hash) {
   return { values, problems };
 }
 
-// The hash of a page state: { uavs, ..., seed, speed, sample, rays, policy }.
+// The hash of a page state: { uavs, ..., seed, speed, sample, rays, policy,
+// policy2 }.
 // Keys keep the table's order so equal states give equal links.
 export function formatHash(state) {
   const params = new URLSearchParams();
   for (const k of [...WORLD, ...RUN]) {
     if (state[k.key] !== undefined) params.set(k.key, String(state[k.key]));
   }
-  if (state.policy) params.set(POLICY_KEY, state.policy);
+  for (const key of POLICY_KEYS) {
+    if (state[key]) params.set(key, state[key]);
+  }
   return `#${params.toString()}`;
 }

@@ -5,16 +5,9 @@
 
 import init, { Playground } from './pkg/fmaac_web.js';
 import * as THREE from 'three';
-import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { BUILT_IN, WORLD, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
-
-const ACTIONS = ['hover', '+z fwd', '-z back', '+x right', '-x left', 'up', 'down'];
-// Colours of the paper's Fig. 8.
-const COLOURS = {
-  building: 0x8a8f98, small: 0x2f6fe4, big: 0xd9363e, smallPad: 0x37b24d, bigPad: 0xf783ac,
-  hub: 0x1c7ed6, uav: 0xf1f3f5, uavSmall: 0x74c0fc, uavBig: 0xff8787, ground: 0x2b3138,
-};
-const MAX_CARGO = 256;
+import { copyFrame, makeScene } from './scene.js';
+import { KEYS, showEvents, showProbs, showSenses } from './uav-panel.js';
 
 const $ = (id) => document.getElementById(id);
 const state = { paused: false, stepOnce: false, showRays: false, selected: -1, history: [], frameMs: 0, stepMs: 0,
@@ -61,183 +54,6 @@ function worldConfig(applied) {
   return { cfg, seed };
 }
 
-// ---------------------------------------------------------------- scene
-
-function makeScene() {
-  let renderer;
-  try {
-    renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-  } catch (e) {
-    const note = document.createElement('p');
-    note.className = 'notice';
-    note.textContent = 'WebGL is not available in this browser: the simulation runs, but cannot be drawn.';
-    $('view').append(note);
-    return null;
-  }
-  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
-  $('view').append(renderer.domElement);
-  const scene = new THREE.Scene();
-  scene.background = new THREE.Color(0x161b22);
-  const camera = new THREE.PerspectiveCamera(50, 1, 0.1, 200);
-  camera.position.set(11, 13, 15);
-  const controls = new OrbitControls(camera, renderer.domElement);
-  controls.target.set(0, 1, 0);
-  controls.update();
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x334455, 1.6));
-  const sun = new THREE.DirectionalLight(0xffffff, 1.4);
-  sun.position.set(5, 12, 7);
-  scene.add(sun);
-
-  const box = new THREE.BoxGeometry(1, 1, 1);
-  const pad = new THREE.PlaneGeometry(1, 1).rotateX(-Math.PI / 2);
-  const mat = (color, extra = {}) => new THREE.MeshLambertMaterial({ color, ...extra });
-  const instanced = (geometry, material, count) => {
-    const mesh = new THREE.InstancedMesh(geometry, material, count);
-    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
-    mesh.count = 0;
-    scene.add(mesh);
-    return mesh;
-  };
-  const uavGeometry = new THREE.SphereGeometry(0.42, 20, 12);
-  const meshes = {
-    buildings: instanced(box, mat(COLOURS.building), 512),
-    smallCargo: instanced(box, mat(COLOURS.small), MAX_CARGO),
-    bigCargo: instanced(box, mat(COLOURS.big), MAX_CARGO),
-    smallPads: instanced(pad, mat(COLOURS.smallPad), MAX_CARGO),
-    bigPads: instanced(pad, mat(COLOURS.bigPad), MAX_CARGO),
-    hubs: instanced(pad, mat(COLOURS.hub), 2),
-    uavs: instanced(uavGeometry, mat(0xffffff, { transparent: true, opacity: 0.92 }), 64),
-  };
-  meshes.uavs.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(64 * 3), 3);
-  const rayLines = new THREE.LineSegments(
-    new THREE.BufferGeometry(),
-    new THREE.LineBasicMaterial({ vertexColors: true, transparent: true, opacity: 0.7 }),
-  );
-  rayLines.geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(64 * 9 * 6), 3));
-  rayLines.geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(64 * 9 * 6), 3));
-  scene.add(rayLines);
-  const ground = new THREE.Mesh(pad, mat(COLOURS.ground));
-  scene.add(ground);
-  let grid = null;
-
-  function resize() {
-    const { clientWidth: w, clientHeight: h } = $('view');
-    renderer.setSize(w, h, false);
-    camera.aspect = w / Math.max(h, 1);
-    camera.updateProjectionMatrix();
-  }
-  window.addEventListener('resize', resize);
-  resize();
-
-  function setMap(size) {
-    ground.scale.set(size, 1, size);
-    // Cell centres sit at integer coordinates from -floor(size/2).
-    const offset = -Math.floor(size / 2) - 0.5 + size / 2;
-    ground.position.set(offset, -0.001, offset);
-    if (grid) scene.remove(grid);
-    grid = new THREE.GridHelper(size, size, 0x3b4450, 0x3b4450);
-    grid.position.set(offset, 0.002, offset);
-    scene.add(grid);
-  }
-
-  return { renderer, scene, camera, meshes, rayLines, setMap };
-}
-
-// ---------------------------------------------------------------- frame copy
-
-const m4 = new THREE.Matrix4();
-const q = new THREE.Quaternion();
-const colour = new THREE.Color();
-
-function place(mesh, i, x, y, z, sx, sy, sz) {
-  m4.compose(new THREE.Vector3(x, y, z), q, new THREE.Vector3(sx, sy, sz));
-  mesh.setMatrixAt(i, m4);
-}
-
-function copyFrame(view, pg, memory) {
-  const f32 = (ptr, len) => new Float32Array(memory.buffer, ptr, len);
-  const { meshes } = view;
-  const n = pg.num_agents();
-  const us = Playground.uav_stride();
-  const uavs = f32(pg.uav_ptr(), n * us);
-  meshes.uavs.count = n;
-  for (let i = 0; i < n; i++) {
-    const o = i * us;
-    place(meshes.uavs, i, uavs[o], uavs[o + 1], uavs[o + 2], 1, 0.45, 1);
-    const held = uavs[o + 6];
-    colour.setHex(held === 1 ? COLOURS.uavSmall : held === 2 ? COLOURS.uavBig : COLOURS.uav);
-    if (i === state.selected) colour.setHex(0xffd43b);
-    meshes.uavs.setColorAt(i, colour);
-  }
-  const nc = Math.min(pg.num_cargo(), MAX_CARGO);
-  const cs = Playground.cargo_stride();
-  const cargo = f32(pg.cargo_ptr(), nc * cs);
-  let small = 0, big = 0, smallPads = 0, bigPads = 0;
-  for (let i = 0; i < nc; i++) {
-    const o = i * cs;
-    const isBig = cargo[o + 3] === 1;
-    const side = isBig ? 1.0 : 0.5;
-    place(isBig ? meshes.bigCargo : meshes.smallCargo, isBig ? big++ : small++, cargo[o], cargo[o + 1], cargo[o + 2],
-      side, side, side);
-    // A cargo's destination pad shows once someone holds it.
-    if (cargo[o + 4] > 0) {
-      const p = isBig ? 1.4 : 0.7;
-      place(isBig ? meshes.bigPads : meshes.smallPads, isBig ? bigPads++ : smallPads++, cargo[o + 5], 0.004,
-        cargo[o + 6], p, 1, p);
-    }
-  }
-  Object.assign(meshes.smallCargo, { count: small });
-  Object.assign(meshes.bigCargo, { count: big });
-  Object.assign(meshes.smallPads, { count: smallPads });
-  Object.assign(meshes.bigPads, { count: bigPads });
-  const hubs = f32(pg.hub_ptr(), 6);
-  meshes.hubs.count = 2;
-  place(meshes.hubs, 0, hubs[0], 0.003, hubs[1], hubs[4], 1, hubs[4]);
-  place(meshes.hubs, 1, hubs[2], 0.003, hubs[3], hubs[5], 1, hubs[5]);
-  const nb = Math.min(pg.num_buildings(), 512);
-  const bs = Playground.building_stride();
-  const b = f32(pg.building_ptr(), nb * bs);
-  meshes.buildings.count = nb;
-  for (let i = 0; i < nb; i++) {
-    const o = i * bs;
-    // Buildings may reach below the floor; draw only what stands above it.
-    const lo = Math.max(b[o + 1], 0);
-    place(meshes.buildings, i, (b[o] + b[o + 3]) / 2, (lo + b[o + 4]) / 2, (b[o + 2] + b[o + 5]) / 2,
-      b[o + 3] - b[o], b[o + 4] - lo, b[o + 5] - b[o + 2]);
-  }
-  for (const mesh of Object.values(meshes)) {
-    mesh.instanceMatrix.needsUpdate = true;
-    if (mesh.instanceColor) mesh.instanceColor.needsUpdate = true;
-  }
-  copyRays(view, pg, uavs, us, n, f32);
-}
-
-const RAY_DIRS = [[0, 1], [Math.SQRT1_2, Math.SQRT1_2], [-Math.SQRT1_2, Math.SQRT1_2], [1, 0], [-1, 0],
-  [Math.SQRT1_2, -Math.SQRT1_2], [-Math.SQRT1_2, -Math.SQRT1_2], [0, -1], [0, -1]];
-
-function copyRays(view, pg, uavs, us, n, f32) {
-  const geo = view.rayLines.geometry;
-  view.rayLines.visible = state.showRays;
-  if (!state.showRays) return;
-  const rays = f32(pg.ray_ptr(), n * Playground.ray_stride());
-  const pos = geo.attributes.position.array;
-  const col = geo.attributes.color.array;
-  for (let i = 0; i < n; i++) {
-    const [x, y, z] = [uavs[i * us], uavs[i * us + 1], uavs[i * us + 2]];
-    for (let r = 0; r < 9; r++) {
-      const d = rays[i * 18 + r];
-      const kind = rays[i * 18 + 9 + r];
-      const k = (i * 9 + r) * 6;
-      pos.set([x, y, z, x + RAY_DIRS[r][0] * d, y, z + RAY_DIRS[r][1] * d], k);
-      colour.setHex(kind === 1 ? 0xff922b : kind === 2 ? 0xffd43b : 0x5c7cfa);
-      col.set([colour.r, colour.g, colour.b, colour.r, colour.g, colour.b], k);
-    }
-  }
-  geo.setDrawRange(0, n * 18);
-  geo.attributes.position.needsUpdate = true;
-  geo.attributes.color.needsUpdate = true;
-}
-
 // ---------------------------------------------------------------- panel
 
 function showStats(pg) {
@@ -254,7 +70,13 @@ function showStats(pg) {
   const last = state.history[state.history.length - 1];
   if (!last || last.episode !== s.episode || s.steps - last.steps >= 25) {
     if (last && last.episode !== s.episode) state.history = [];
-    state.history.push({ steps: s.steps, score: s.score, episode: s.episode });
+    let score2;
+    if (state.second) {
+      const s2 = state.second.stats();
+      score2 = s2.score;
+      s2.free();
+    }
+    state.history.push({ steps: s.steps, score: s.score, score2, episode: s.episode });
     drawChart();
   }
   s.free();
@@ -266,153 +88,35 @@ function drawChart() {
   ctx.clearRect(0, 0, c.width, c.height);
   const h = state.history;
   if (h.length < 2) return;
+  const two = h[h.length - 1].score2 !== undefined;
   const maxStep = Math.max(...h.map((p) => p.steps), 1);
-  const maxScore = Math.max(...h.map((p) => p.score), 1);
-  ctx.strokeStyle = '#4da3ff';
-  ctx.lineWidth = 2;
-  ctx.beginPath();
-  h.forEach((p, i) => {
-    const x = (p.steps / maxStep) * (c.width - 8) + 4;
-    const y = c.height - 4 - (p.score / maxScore) * (c.height - 18);
-    if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
-  });
-  ctx.stroke();
+  const maxScore = Math.max(...h.map((p) => Math.max(p.score, p.score2 ?? 0)), 1);
+  const line = (key, colour) => {
+    ctx.strokeStyle = colour;
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    h.forEach((p, i) => {
+      const x = (p.steps / maxStep) * (c.width - 8) + 4;
+      const y = c.height - 4 - ((p[key] ?? 0) / maxScore) * (c.height - 18);
+      if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+    });
+    ctx.stroke();
+  };
+  line('score', '#4da3ff');
+  if (two) line('score2', '#ffa94d');
   ctx.fillStyle = '#9aa4b2';
   ctx.font = '11px system-ui';
-  ctx.fillText(`Score ${h[h.length - 1].score.toFixed(1)} at step ${h[h.length - 1].steps}`, 6, 13);
+  const last = h[h.length - 1];
+  const text = two ? `Score ${last.score.toFixed(1)} (left, blue) vs ${last.score2.toFixed(1)} (right, orange)`
+    : `Score ${last.score.toFixed(1)}`;
+  ctx.fillText(`${text} at step ${last.steps}`, 6, 13);
 }
 
-function showProbs(pg, memory) {
-  const i = state.selected;
-  if (i < 0 || i >= pg.num_agents()) {
-    $('probs').replaceChildren();
-    return;
-  }
-  const p = new Float32Array(memory.buffer, pg.probs_ptr(), pg.num_agents() * 7).slice(i * 7, i * 7 + 7);
-  const chosen = pg.actions()[i];
-  $('selected').textContent = `UAV ${i}: next action "${ACTIONS[chosen]}"`;
-  $('probs').replaceChildren(...ACTIONS.map((name, a) => {
-    const row = document.createElement('div');
-    row.className = 'bar' + (a === chosen ? ' chosen' : '');
-    const fill = document.createElement('div');
-    fill.className = 'fill';
-    fill.style.width = `${(p[a] * 100).toFixed(1)}%`;
-    const holder = document.createElement('div');
-    holder.append(fill);
-    const label = document.createElement('span');
-    label.textContent = name;
-    const value = document.createElement('span');
-    value.textContent = p[a].toFixed(2);
-    row.append(label, holder, value);
-    return row;
-  }));
-}
-
-// Keys of a hand-flown UAV, and the action (index) each asks for.
-const KEYS = { w: 1, arrowup: 1, s: 2, arrowdown: 2, d: 3, arrowright: 3, a: 4, arrowleft: 4, e: 5, q: 6 };
-
-// The selected UAV's events in words, newest first.
-function describe(e) {
-  switch (e.type) {
-    case 'collision': return e.with.Uav !== undefined ? `hit UAV ${e.with.Uav}` : 'hit a building';
-    case 'small_picked_up': return 'picked up small cargo';
-    case 'big_first_holder': return 'holds big cargo, waits for a partner';
-    case 'big_paired': return `carries big cargo with UAV ${e.first === state.selected ? e.second : e.first}`;
-    case 'small_delivered': return 'delivered small cargo';
-    case 'big_delivered': return 'delivered big cargo';
-    case 'lone_drop': return 'strayed from its big cargo and dropped it';
-    case 'pair_drop': return 'the pair separated and dropped its big cargo';
-    default: return e.type;
-  }
-}
-
-function showEvents(pg) {
-  const i = state.selected;
-  if (i < 0 || i >= pg.num_agents()) {
-    $('events').replaceChildren();
-    $('uav-return').textContent = '';
-    return;
-  }
-  // A rebuild with fewer UAVs may have ended the hand flight.
-  if ($('pilot').checked && pg.pilot() < 0) $('pilot').checked = false;
-  $('uav-return').textContent = `UAV ${i}'s return this episode: ${pg.uav_return(i).toFixed(1)}`
-    + (pg.pilot() === i ? ' (flown by you)' : '');
-  const log = pg.event_log();
-  if (log === state.logText) return;
-  state.logText = log;
-  $('events').replaceChildren(...JSON.parse(log).reverse().slice(0, 30).map((l) => {
-    const li = document.createElement('li');
-    const sign = l.reward >= 0 ? '+' : '';
-    li.textContent = `step ${l.step}: ${describe(l.event)} (${sign}${l.reward.toFixed(1)})`;
-    if (l.reward < 0) li.className = 'bad';
-    return li;
-  }));
-}
-
-// What the selected UAV senses: its observation, float by float, as the
-// policy reads it, grouped by sensor (ray-cast, INS, RADAR). The rows are
-// built once per UAV count and sensor layout and updated every frame.
-const senses = { key: '', rows: [], scale: [] };
-
-function buildSenses(pg) {
-  const names = pg.obs_names();
-  const spans = pg.sensor_spans();
-  const bounds = pg.obs_bounds();
-  const d = names.length;
-  // A bar is full at the float's largest magnitude; unbounded floats
-  // (velocities in world units) at 1.
-  senses.scale = names.map((_, i) => {
-    const m = Math.max(Math.abs(bounds[i]), Math.abs(bounds[d + i]));
-    return Number.isFinite(m) && m > 0 ? m : 1;
-  });
-  senses.rows = [];
-  const groups = [['Ray-cast', spans[0], spans[1]], ['INS', spans[2], spans[3]], ['RADAR', spans[4], spans[5]]];
-  $('senses').replaceChildren(...groups.map(([title, start, len]) => {
-    const group = document.createElement('details');
-    group.open = true;
-    const summary = document.createElement('summary');
-    summary.textContent = `${title} (${len})`;
-    group.append(summary);
-    for (let i = start; i < start + len; i++) {
-      const row = document.createElement('div');
-      row.className = 'sense';
-      row.dataset.index = String(i);
-      const label = document.createElement('span');
-      label.textContent = names[i];
-      const holder = document.createElement('div');
-      const fill = document.createElement('div');
-      fill.className = 'fill';
-      holder.append(fill);
-      const value = document.createElement('span');
-      row.append(label, holder, value);
-      group.append(row);
-      senses.rows.push({ row, fill, value });
-    }
-    return group;
-  }));
-}
-
-function showSenses(pg, memory) {
-  const i = state.selected;
-  if (i < 0 || i >= pg.num_agents()) {
-    if (senses.key) $('senses').replaceChildren();
-    senses.key = '';
-    return;
-  }
-  const d = pg.obs_dim();
-  const key = `${pg.num_agents()}/${d}/${pg.map_size()}/${pg.policy_name()}`;
-  if (key !== senses.key) {
-    buildSenses(pg);
-    senses.key = key;
-  }
-  const obs = new Float32Array(memory.buffer, pg.observations_ptr(), pg.num_agents() * d).subarray(i * d, i * d + d);
-  senses.rows.forEach(({ row, fill, value }, k) => {
-    const v = obs[k];
-    row.dataset.value = String(v);
-    fill.style.width = `${Math.min(Math.abs(v) / senses.scale[k], 1) * 100}%`;
-    fill.classList.toggle('neg', v < 0);
-    value.textContent = v.toFixed(2);
-  });
+// One pane's overlay: who flies it, Score, big cargo and collisions.
+function paneStats(id, label, pg) {
+  const s = pg.stats();
+  $(id).textContent = `${label}: Score ${s.score.toFixed(1)} · big ${s.big} · collisions ${s.collisions}`;
+  s.free();
 }
 
 // Per-episode results of a fast-forward: three rows of bars (Score, big
@@ -460,8 +164,18 @@ async function main() {
   const pg = new Playground(JSON.stringify(cfg), seed);
   Object.assign(applied, cfg, { seed });
   pg.set_sampling($('sample').checked);
-  const view = makeScene();
+  const view = makeScene($('pane-a'));
   if (view) view.setMap(pg.map_size());
+  // The second pane: another policy in lockstep on the same world and
+  // seeds, seen through the same camera (`state.second`, null when off).
+  let view2 = null;
+  state.second = null;
+  // Both panes start the episode of `applied.seed` again.
+  const restart = () => {
+    pg.reset(applied.seed);
+    state.second?.reset(applied.seed);
+    state.history = [];
+  };
 
   // The link of what runs now: the applied world (not a knob's invalid
   // text), the run knobs, and the policy when a link can name it (a
@@ -474,7 +188,7 @@ async function main() {
   const updateLink = () => {
     const values = Object.fromEntries(WORLD.map((k) => [k.key, applied[k.field]]));
     Object.assign(values, { speed: Number($('speed').value), sample: $('sample').checked ? 1 : 0,
-      rays: $('rays').checked ? 1 : 0, policy: linkPolicy() });
+      rays: $('rays').checked ? 1 : 0, policy: linkPolicy(), policy2: state.second ? $('policy2').value : undefined });
     const hash = formatHash(values);
     state.hash = hash;
     history.replaceState(null, '', hash);
@@ -495,10 +209,11 @@ async function main() {
     }
     try {
       pg.configure(JSON.stringify(next));
-      pg.reset(s);
+      state.second?.configure(JSON.stringify(next));
       Object.assign(applied, next, { seed: s });
-      state.history = [];
+      restart();
       if (view) view.setMap(pg.map_size());
+      if (view2) view2.setMap(pg.map_size());
       showError('');
     } catch (e) {
       // The environment's own checks (e.g. more buildings than the map
@@ -522,7 +237,7 @@ async function main() {
         state.bundledFile = undefined;
         $('bundled').value = '';
       }
-      state.history = [];
+      restart();
       showError('');
     } catch (e) {
       showError(e.message ?? e);
@@ -544,7 +259,7 @@ async function main() {
         `${name}: ${info.algorithm}, ${actorsText}, ${info.episodes} training episodes${periodText}${evalText}`;
       state.bundledFile = bundled ? name : undefined;
       if (!bundled) $('bundled').value = '';
-      state.history = [];
+      restart();
       showError('');
       return true;
     } catch (e) {
@@ -572,7 +287,9 @@ async function main() {
     const files = Array.isArray(list) ? list : [];
     if (files.length > 0) {
       $('bundled').replaceChildren(new Option('(choose)', ''), ...files.map((p) => new Option(p.label, p.file)));
+      $('policy2').append(...files.map((p) => new Option(p.label, p.file)));
     }
+    state.bundledFiles = files.map((p) => p.file);
     const wanted = link.values.policy;
     if (wanted && BUILT_IN[wanted]) {
       pg.set_policy(BUILT_IN[wanted]);
@@ -594,7 +311,58 @@ async function main() {
       await loadBundled(first.file);
     }
   };
-  startPolicy().finally(() => {
+  // The second pane's policy: `planner`, `random`, a bundled file or ''
+  // (no second pane). Returns whether it could be set.
+  const setSecond = async (name) => {
+    try {
+      if (!name) {
+        state.second?.free();
+        state.second = null;
+        $('pane-b').hidden = true;
+        return true;
+      }
+      let bytes = null;
+      if (!BUILT_IN[name]) {
+        const r = await fetch(`policies/${name}`);
+        if (!r.ok) throw new Error(`HTTP ${r.status}`);
+        bytes = new Uint8Array(await r.arrayBuffer());
+      }
+      const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
+      const next = new Playground(JSON.stringify(config), applied.seed);
+      if (bytes) next.load_policy(bytes);
+      else next.set_policy(BUILT_IN[name]);
+      next.set_sampling($('sample').checked);
+      state.second?.free();
+      state.second = next;
+      $('pane-b').hidden = false;
+      if (view && !view2) view2 = makeScene($('pane-b'), view.camera);
+      view?.resize();
+      view2?.resize();
+      view2?.setMap(next.map_size());
+      restart();
+      return true;
+    } catch (e) {
+      showError(`Could not compare with ${name}: ${e.message ?? e}`);
+      return false;
+    } finally {
+      updateLink();
+    }
+  };
+  $('policy2').addEventListener('change', async () => {
+    if (!(await setSecond($('policy2').value))) $('policy2').value = '';
+  });
+  startPolicy().then(async () => {
+    const wanted = link.values.policy2;
+    if (!wanted) return;
+    if (BUILT_IN[wanted] || state.bundledFiles.includes(wanted)) {
+      $('policy2').value = wanted;
+      if (!(await setSecond(wanted))) $('policy2').value = '';
+    } else {
+      const names = ['planner', 'random', ...state.bundledFiles].join(', ');
+      messages.link.push(`policy2 "${wanted}" in the link is none of ${names}; no second pane`);
+      showMessages();
+    }
+  }).finally(() => {
     updateLink();
     document.body.dataset.policyReady = 'true';
   });
@@ -602,13 +370,17 @@ async function main() {
     const file = $('bundled').value;
     if (file) await loadBundled(file);
   });
-  $('sample').addEventListener('change', () => { pg.set_sampling($('sample').checked); updateLink(); });
+  $('sample').addEventListener('change', () => {
+    pg.set_sampling($('sample').checked);
+    state.second?.set_sampling($('sample').checked);
+    updateLink();
+  });
   $('pause').addEventListener('click', () => {
     state.paused = !state.paused;
     $('pause').textContent = state.paused ? 'Play' : 'Pause';
   });
   $('step').addEventListener('click', () => { state.stepOnce = true; });
-  $('reset').addEventListener('click', () => { pg.reset(applied.seed); state.history = []; });
+  $('reset').addEventListener('click', restart);
   $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; updateLink(); });
   $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; updateLink(); });
   // Fast-forward in a Web Worker running the same wasm: the page keeps its
@@ -665,7 +437,6 @@ async function main() {
   const select = (i) => {
     state.selected = i;
     pg.watch(i);
-    state.logText = '';
     $('pilot').disabled = i < 0;
     if ($('pilot').checked) {
       if (i < 0) {
@@ -730,20 +501,33 @@ async function main() {
     const t0 = performance.now();
     const steps = state.paused ? (state.stepOnce ? 1 : 0) : Number($('speed').value);
     state.stepOnce = false;
-    if (steps > 0) pg.step(steps);
+    if (steps > 0) {
+      pg.step(steps);
+      state.second?.step(steps);
+    }
     const policyError = pg.policy_error();
     if (policyError && policyError !== state.policyError) showError(policyError);
     state.policyError = policyError;
     const t1 = performance.now();
     if (view) {
-      copyFrame(view, pg, memory);
+      copyFrame(view, pg, memory, { selected: state.selected, showRays: state.showRays });
       view.renderer.render(view.scene, view.camera);
+    }
+    if (view2 && state.second) {
+      copyFrame(view2, state.second, memory, { showRays: state.showRays });
+      view2.renderer.render(view2.scene, view2.camera);
+    }
+    if (state.second) {
+      paneStats('pane-a-stats', linkPolicy() ?? 'policy file', pg);
+      paneStats('pane-b-stats', $('policy2').value, state.second);
+    } else {
+      $('pane-a-stats').textContent = '';
     }
     const t2 = performance.now();
     showStats(pg);
-    showProbs(pg, memory);
-    showSenses(pg, memory);
-    showEvents(pg);
+    showProbs(pg, memory, state.selected);
+    showSenses(pg, memory, state.selected);
+    showEvents(pg, state.selected);
     const t3 = performance.now();
     const k = state.frames < 30 ? 1 / (state.frames + 1) : 1 / 30;
     state.stepMs += (t1 - t0 - state.stepMs) * k;
@@ -757,6 +541,13 @@ async function main() {
   // A small handle for tests and the curious (window.fmaac in the console).
   window.fmaac = {
     playground: pg,
+    // The second pane's Playground (null when off).
+    second: () => state.second,
+    // A copy of a playground's building buffer (which: 0 left, 1 right).
+    buildings: (which) => {
+      const p = which === 1 ? state.second : pg;
+      return [...new Float32Array(memory.buffer, p.building_ptr(), p.num_buildings() * Playground.building_stride())];
+    },
     // Selects UAV `i` (-1: none) as a click on it would.
     select,
     // The last fast-forward's episodes, as they came in.

@@ -4,7 +4,8 @@
 // F-MAAC policy, which delivers cargo there), reacts to the
 // UAV knob, says what is wrong with a knob in its own words, restores a
 // scene from its link, shows what a selected UAV senses as the native env
-// computes it, lets a UAV be flown by keyboard, fast-forwards episodes in a
+// computes it, lets a UAV be flown by keyboard, runs a second policy side
+// by side, fast-forwards episodes in a
 // worker with the Scores of `trainer eval`, survives a corrupt policy file,
 // and meets its frame budget.
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
@@ -337,6 +338,44 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     await other.click('#ff-cancel');
     await other.waitForFunction(() => document.body.dataset.fastForward === 'done');
     assert.match(await other.textContent('#ff-summary'), /^cancelled after \d+ episodes/);
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
+test('side by side: a second policy in lockstep on the same layout, within the frame budget', async () => {
+  const { other, errors } = await openLink('#seed=5&policy=planner&policy2=maac.safetensors&speed=1');
+  try {
+    await other.waitForFunction(() => !document.querySelector('#pane-b').hidden);
+    assert.equal(await other.locator('#view canvas').count(), 2);
+    const [a, b] = await other.evaluate(() => [window.fmaac.buildings(0), window.fmaac.buildings(1)]);
+    assert.ok(a.length > 0);
+    assert.deepEqual(b, a, 'identical building buffers');
+    assert.deepEqual(await other.evaluate(() => [window.fmaac.playground.policy_name(), window.fmaac.second().policy_name()]),
+      ['heuristic', 'file']);
+    assert.match(other.url(), /policy=planner&policy2=maac.safetensors$/);
+    // Lockstep: both panes at the same step, each with its own figures.
+    await other.waitForFunction(() => window.fmaac.playground.stats().steps > 200);
+    const steps = await other.evaluate(() => [window.fmaac.playground.stats().steps, window.fmaac.second().stats().steps]);
+    assert.equal(steps[0], steps[1]);
+    assert.match(await other.textContent('#pane-a-stats'), /^planner: Score [\d.]+ · big \d+ · collisions \d+$/);
+    assert.match(await other.textContent('#pane-b-stats'), /^maac.safetensors: Score [\d.]+ · big \d+ · collisions \d+$/);
+    const settle = async () => {
+      const f0 = (await other.evaluate(() => window.fmaac.timing())).frames;
+      await other.waitForFunction((f) => window.fmaac.timing().frames > f + 60, f0, { timeout: 60_000 });
+      return other.evaluate(() => window.fmaac.timing());
+    };
+    const two = await settle();
+    figures.two_panes_frame_ms = two.frameMs;
+    assert.ok(two.frameMs < 16, `two panes of 5 UAVs: ${two.frameMs.toFixed(2)} ms of script per frame`);
+    const shot = join(OUT, 'side-by-side.png');
+    await other.screenshot({ path: shot });
+    if (process.env.UPDATE_SCREENSHOT) await copyFile(shot, join(ROOT, 'docs/images/side-by-side.png'));
+    // Off again: one pane, and the link forgets policy2.
+    await other.selectOption('#policy2', '');
+    await other.waitForFunction(() => document.querySelector('#pane-b').hidden);
+    assert.doesNotMatch(other.url(), /policy2/);
     assert.deepEqual(errors, []);
   } finally {
     await other.close();
