@@ -120,22 +120,29 @@ function paneStats(id, label, pg) {
 }
 
 // Per-episode results of a fast-forward: three rows of bars (Score, big
-// cargo, collisions), each scaled to its own largest value.
-function drawEpisodes(episodes) {
+// cargo, collisions), each scaled to its own largest value, one bar per
+// pane and episode (left pane blue, right pane orange).
+const PANE_COLOURS = ['#4da3ff', '#ffa94d'];
+
+function drawEpisodes(series, episodes) {
   const c = $('ff-chart');
   const ctx = c.getContext('2d');
   ctx.clearRect(0, 0, c.width, c.height);
-  const rows = [['Score', 'score', '#4da3ff'], ['big', 'big', '#d9363e'], ['collisions', 'collisions', '#ffa94d']];
+  const rows = [['Score', 'score'], ['big', 'big'], ['collisions', 'collisions']];
   const h = c.height / rows.length;
+  const all = series.flatMap((s) => s.episodes);
+  const slot = (c.width - 70) / Math.max(episodes, 1);
+  const w = slot / Math.max(series.length, 1);
   ctx.font = '10px system-ui';
-  rows.forEach(([name, key, colour], r) => {
+  rows.forEach(([name, key], r) => {
     const top = r * h;
-    const max = Math.max(1, ...episodes.map((e) => e[key]));
-    const w = (c.width - 70) / Math.max(episodes.length, 1);
-    ctx.fillStyle = colour;
-    episodes.forEach((e, i) => {
-      const bar = (e[key] / max) * (h - 14);
-      ctx.fillRect(66 + i * w, top + h - 4 - bar, Math.max(w - 1, 1), bar);
+    const max = Math.max(1, ...all.map((e) => e[key]));
+    series.forEach((s, p) => {
+      ctx.fillStyle = PANE_COLOURS[p];
+      s.episodes.forEach((e) => {
+        const bar = (e[key] / max) * (h - 14);
+        ctx.fillRect(66 + e.index * slot + p * w, top + h - 4 - bar, Math.max(w - 1, 1), bar);
+      });
     });
     ctx.fillStyle = '#9aa4b2';
     ctx.fillText(`${name} (max ${Number.isInteger(max) ? max : max.toFixed(1)})`, 2, top + h / 2 + 3);
@@ -331,6 +338,7 @@ async function main() {
       const next = new Playground(JSON.stringify(config), applied.seed);
       if (bytes) next.load_policy(bytes);
       else next.set_policy(BUILT_IN[name]);
+      state.secondBytes = bytes;
       next.set_sampling($('sample').checked);
       state.second?.free();
       state.second = next;
@@ -393,16 +401,20 @@ async function main() {
       return;
     }
     const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
-    const policy = pg.policy_name();
+    // Every policy in view: the left pane's, and the right pane's if on.
+    const panes = [{ label: linkPolicy() ?? 'policy file', policy: pg.policy_name(), bytes: state.policyBytes }];
+    if (state.second) {
+      panes.push({ label: $('policy2').value, policy: state.second.policy_name(), bytes: state.secondBytes });
+    }
     worker?.terminate();
     worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-    const results = [];
+    const results = panes.map((p) => ({ label: p.label, episodes: [] }));
     state.fastForward = results;
     $('ff-run').disabled = true;
     $('ff-cancel').disabled = false;
     $('ff-progress').value = 0;
     $('ff-summary').textContent = `running ${episodes.value} episodes of ${config.episode_len} steps...`;
-    drawEpisodes([]);
+    drawEpisodes(results, episodes.value);
     const finish = (text) => {
       $('ff-run').disabled = false;
       $('ff-cancel').disabled = true;
@@ -414,21 +426,24 @@ async function main() {
     worker.onmessage = ({ data }) => {
       if (data.progress) $('ff-progress').value = data.progress.steps / data.progress.total;
       if (data.episode) {
-        results.push(data.episode);
-        drawEpisodes(results);
+        results[data.episode.pane].episodes.push(data.episode);
+        drawEpisodes(results, episodes.value);
       }
       if (data.error) finish(`fast-forward failed: ${data.error}`);
       if (data.done) {
-        const n = results.length;
-        const mean = (key) => (n ? results.reduce((a, e) => a + e[key], 0) / n : 0);
-        finish(`${data.done.cancelled ? 'cancelled after' : 'done:'} ${n} episodes, mean Score `
-          + `${mean('score').toFixed(2)}, big ${mean('big').toFixed(2)}, collisions ${mean('collisions').toFixed(1)}`);
+        const line = ({ label, episodes: eps }) => {
+          const n = eps.length;
+          const mean = (key) => (n ? eps.reduce((a, e) => a + e[key], 0) / n : 0);
+          return `${label}: ${n} episodes, mean Score ${mean('score').toFixed(2)}, big ${mean('big').toFixed(2)}, `
+            + `collisions ${mean('collisions').toFixed(1)}`;
+        };
+        finish(`${data.done.cancelled ? 'cancelled' : 'done'}. ${results.map(line).join('; ')}`);
       }
     };
     worker.onerror = (e) => finish(`fast-forward failed: ${e.message}`);
     document.body.dataset.fastForward = 'running';
-    worker.postMessage({ run: { config, seed: applied.seed, episodes: episodes.value, policy,
-      bytes: policy === 'file' ? state.policyBytes : undefined, sample: $('sample').checked } });
+    worker.postMessage({ run: { config, seed: applied.seed, episodes: episodes.value, sample: $('sample').checked,
+      panes: panes.map((p) => ({ policy: p.policy, bytes: p.policy === 'file' ? p.bytes : undefined })) } });
   };
   $('ff-run').addEventListener('click', fastForward);
   $('ff-cancel').addEventListener('click', () => worker?.postMessage({ cancel: true }));

@@ -2,10 +2,12 @@
 // same wasm as the page. Episode e starts from seed + e, as `trainer eval
 // --seed` plays them, so the Scores can be checked against it.
 //
-// In:  { run: { config, seed, episodes, policy: 'heuristic' | 'random' | 'file',
-//        bytes?: Uint8Array, sample } } or { cancel: true }.
-// Out: { progress: { steps, total } }, { episode: { index, score, small, big,
-//        collisions, movement } }, { done: { cancelled } } or { error }.
+// In:  { run: { config, seed, episodes, sample, panes: [{ policy: 'heuristic' |
+//        'random' | 'file', bytes?: Uint8Array }] } } or { cancel: true }.
+// Out: { progress: { steps, total } }, { episode: { pane, index, seed, score,
+//        small, big, collisions, movement } }, { done: { cancelled } } or
+//        { error }. Panes play one after the other, so the worker takes one
+//        core and the page keeps the other.
 
 import init, { Playground } from './pkg/fmaac_web.js';
 
@@ -29,35 +31,37 @@ self.onmessage = async ({ data }) => {
   }
 };
 
-async function run({ config, seed, episodes, policy, bytes, sample }) {
+async function run({ config, seed, episodes, sample, panes }) {
   await ready;
-  const pg = new Playground(JSON.stringify(config), seed);
-  try {
-    if (policy === 'file') pg.load_policy(bytes);
-    else pg.set_policy(policy);
-    pg.set_sampling(Boolean(sample));
-    const len = config.episode_len;
-    const total = episodes * len;
-    let done = 0;
-    for (let e = 0; e < episodes; e++) {
-      pg.reset((seed + e) >>> 0);
-      for (let t = 0; t < len; t += CHUNK) {
-        done += pg.step(Math.min(CHUNK, len - t));
-        self.postMessage({ progress: { steps: done, total } });
-        // Let a cancel message in.
-        await new Promise((ok) => setTimeout(ok, 0));
-        if (cancelled) {
-          self.postMessage({ done: { cancelled: true } });
-          return;
+  const len = config.episode_len;
+  const total = panes.length * episodes * len;
+  let done = 0;
+  for (const [pane, { policy, bytes }] of panes.entries()) {
+    const pg = new Playground(JSON.stringify(config), seed);
+    try {
+      if (policy === 'file') pg.load_policy(bytes);
+      else pg.set_policy(policy);
+      pg.set_sampling(Boolean(sample));
+      for (let e = 0; e < episodes; e++) {
+        pg.reset((seed + e) >>> 0);
+        for (let t = 0; t < len; t += CHUNK) {
+          done += pg.step(Math.min(CHUNK, len - t));
+          self.postMessage({ progress: { steps: done, total } });
+          // Let a cancel message in.
+          await new Promise((ok) => setTimeout(ok, 0));
+          if (cancelled) {
+            self.postMessage({ done: { cancelled: true } });
+            return;
+          }
         }
+        const s = pg.stats();
+        self.postMessage({ episode: { pane, index: e, seed: seed + e, score: s.score, small: s.small, big: s.big,
+          collisions: s.collisions, movement: s.movement } });
+        s.free();
       }
-      const s = pg.stats();
-      self.postMessage({ episode: { index: e, seed: seed + e, score: s.score, small: s.small, big: s.big,
-        collisions: s.collisions, movement: s.movement } });
-      s.free();
+    } finally {
+      pg.free();
     }
-    self.postMessage({ done: { cancelled: false } });
-  } finally {
-    pg.free();
   }
+  self.postMessage({ done: { cancelled: false } });
 }

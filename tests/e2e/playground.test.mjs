@@ -326,10 +326,11 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     figures.fast_forward_seconds = seconds;
     figures.fast_forward_page_fps = fps;
     const got = await other.evaluate(() => window.fmaac.fastForward());
-    assert.deepEqual(got.map((e) => [e.seed, e.score, e.big, e.collisions]),
+    assert.equal(got.length, 1, 'one pane, one series');
+    assert.deepEqual(got[0].episodes.map((e) => [e.seed, e.score, e.big, e.collisions]),
       expected.map((e) => [e.seed, e.score, e.big, e.collisions]));
     assert.ok(expected.some((e) => e.score > 0), 'the policy delivers something');
-    assert.match(await other.textContent('#ff-summary'), /^done: 5 episodes, mean Score/);
+    assert.match(await other.textContent('#ff-summary'), /^done\. maac\.safetensors: 5 episodes, mean Score/);
     assert.ok(fps > 30, `the page kept ${fps.toFixed(1)} frames per second over ${seconds.toFixed(2)} s`);
     // Cancel stops a long run early.
     await other.fill('#ff-episodes', '1000');
@@ -337,7 +338,7 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     await other.waitForFunction(() => document.querySelector('#ff-progress').value > 0);
     await other.click('#ff-cancel');
     await other.waitForFunction(() => document.body.dataset.fastForward === 'done');
-    assert.match(await other.textContent('#ff-summary'), /^cancelled after \d+ episodes/);
+    assert.match(await other.textContent('#ff-summary'), /^cancelled\. maac\.safetensors: \d+ episodes/);
     assert.deepEqual(errors, []);
   } finally {
     await other.close();
@@ -369,6 +370,16 @@ test('side by side: a second policy in lockstep on the same layout, within the f
     const two = await settle();
     figures.two_panes_frame_ms = two.frameMs;
     assert.ok(two.frameMs < 16, `two panes of 5 UAVs: ${two.frameMs.toFixed(2)} ms of script per frame`);
+    // Fast-forward plays every policy in view, on the same seeds.
+    await other.fill('#ff-episodes', '2');
+    await other.fill('input[name=episode_len]', '300');
+    await other.dispatchEvent('input[name=episode_len]', 'change');
+    await other.click('#ff-run');
+    await other.waitForFunction(() => document.body.dataset.fastForward === 'done', null, { timeout: 60_000 });
+    const series = await other.evaluate(() => window.fmaac.fastForward());
+    assert.deepEqual(series.map((s) => [s.label, s.episodes.map((e) => e.seed)]),
+      [['planner', [5, 6]], ['maac.safetensors', [5, 6]]]);
+    assert.match(await other.textContent('#ff-summary'), /^done\. planner: 2 episodes.*; maac\.safetensors: 2 episodes/);
     const shot = join(OUT, 'side-by-side.png');
     await other.screenshot({ path: shot });
     if (process.env.UPDATE_SCREENSHOT) await copyFile(shot, join(ROOT, 'docs/images/side-by-side.png'));
