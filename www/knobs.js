@@ -21,6 +21,7 @@ export const RUN = [
   { key: 'speed', label: 'Steps per frame', min: 0, max: 50, def: 1 },
   { key: 'sample', label: 'Sample actions', min: 0, max: 1, def: 0 },
   { key: 'rays', label: 'Show ray-cast sensor', min: 0, max: 1, def: 0 },
+  { key: 'k', label: 'Decision period', min: 0, max: 50, def: 0 },
 ];
 
 // Who flies (when the link names no policy: the bundled default), and who

@@ -165,12 +165,14 @@ async function main() {
   $('speed-out').textContent = $('speed').value;
   $('sample').checked = link.values.sample === 1;
   $('rays').checked = link.values.rays === 1;
+  $('k').value = String(link.values.k ?? 0);
   state.showRays = $('rays').checked;
   const applied = Object.fromEntries(WORLD.map((k) => [k.field, k.def]));
   const { cfg, seed } = worldConfig(applied);
   const pg = new Playground(JSON.stringify(cfg), seed);
   Object.assign(applied, cfg, { seed });
   pg.set_sampling($('sample').checked);
+  pg.set_decision_period(Number($('k').value));
   const view = makeScene($('pane-a'));
   if (view) view.setMap(pg.map_size());
   // The second pane: another policy in lockstep on the same world and
@@ -195,7 +197,7 @@ async function main() {
   const updateLink = () => {
     const values = Object.fromEntries(WORLD.map((k) => [k.key, applied[k.field]]));
     Object.assign(values, { speed: Number($('speed').value), sample: $('sample').checked ? 1 : 0,
-      rays: $('rays').checked ? 1 : 0, policy: linkPolicy(), policy2: state.second ? $('policy2').value : undefined });
+      rays: $('rays').checked ? 1 : 0, k: Number($('k').value), policy: linkPolicy(), policy2: state.second ? $('policy2').value : undefined });
     const hash = formatHash(values);
     state.hash = hash;
     history.replaceState(null, '', hash);
@@ -340,6 +342,7 @@ async function main() {
       else next.set_policy(BUILT_IN[name]);
       state.secondBytes = bytes;
       next.set_sampling($('sample').checked);
+      next.set_decision_period(Number($('k').value));
       state.second?.free();
       state.second = next;
       $('pane-b').hidden = false;
@@ -391,6 +394,27 @@ async function main() {
   $('reset').addEventListener('click', restart);
   $('speed').addEventListener('input', () => { $('speed-out').textContent = $('speed').value; updateLink(); });
   $('rays').addEventListener('change', () => { state.showRays = $('rays').checked; updateLink(); });
+  // The decision period: 0 plays each policy as it was trained.
+  const K = { key: 'k', label: 'Decision period', min: 0, max: 50 };
+  const showPeriod = () => {
+    const own = Number($('k').value) === 0 ? ' (as trained)' : '';
+    $('k-info').textContent = `decides every ${pg.decision_period()} step(s)${own}`;
+  };
+  $('k').addEventListener('change', () => {
+    const r = check(K, $('k').value);
+    $('k').classList.toggle('invalid', Boolean(r.error));
+    $('k').setAttribute('aria-invalid', r.error ? 'true' : 'false');
+    if (r.error) {
+      messages.knobs.set('k', r.error);
+    } else {
+      messages.knobs.delete('k');
+      pg.set_decision_period(r.value);
+      state.second?.set_decision_period(r.value);
+      updateLink();
+    }
+    showMessages();
+    showPeriod();
+  });
   // Fast-forward in a Web Worker running the same wasm: the page keeps its
   // frame rate while whole episodes play.
   let worker = null;
@@ -443,6 +467,7 @@ async function main() {
     worker.onerror = (e) => finish(`fast-forward failed: ${e.message}`);
     document.body.dataset.fastForward = 'running';
     worker.postMessage({ run: { config, seed: applied.seed, episodes: episodes.value, sample: $('sample').checked,
+      k: Number($('k').value),
       panes: panes.map((p) => ({ policy: p.policy, bytes: p.policy === 'file' ? p.bytes : undefined })) } });
   };
   $('ff-run').addEventListener('click', fastForward);
@@ -519,6 +544,10 @@ async function main() {
     if (steps > 0) {
       pg.step(steps);
       state.second?.step(steps);
+    }
+    if (state.period !== pg.decision_period()) {
+      state.period = pg.decision_period();
+      showPeriod();
     }
     const policyError = pg.policy_error();
     if (policyError && policyError !== state.policyError) showError(policyError);

@@ -2,7 +2,7 @@
 // same wasm as the page. Episode e starts from seed + e, as `trainer eval
 // --seed` plays them, so the Scores can be checked against it.
 //
-// In:  { run: { config, seed, episodes, sample, panes: [{ policy: 'heuristic' |
+// In:  { run: { config, seed, episodes, sample, k (0: as trained), panes: [{ policy: 'heuristic' |
 //        'random' | 'file', bytes?: Uint8Array }] } } or { cancel: true }.
 // Out: { progress: { steps, total } }, { episode: { pane, index, seed, score,
 //        small, big, collisions, movement } }, { done: { cancelled } } or
@@ -31,7 +31,7 @@ self.onmessage = async ({ data }) => {
   }
 };
 
-async function run({ config, seed, episodes, sample, panes }) {
+async function run({ config, seed, episodes, sample, k, panes }) {
   await ready;
   const len = config.episode_len;
   const total = panes.length * episodes * len;
@@ -42,6 +42,7 @@ async function run({ config, seed, episodes, sample, panes }) {
       if (policy === 'file') pg.load_policy(bytes);
       else pg.set_policy(policy);
       pg.set_sampling(Boolean(sample));
+      pg.set_decision_period(k ?? 0);
       for (let e = 0; e < episodes; e++) {
         pg.reset((seed + e) >>> 0);
         for (let t = 0; t < len; t += CHUNK) {

@@ -26,9 +26,9 @@ test('a link keeps its valid values and explains each invalid one', () => {
 
 test('a formatted link parses back to the same state', () => {
   const state = { uavs: 8, buildings: 0, map: 9, small: 10, big: 20, steps: 500, seed: 42, speed: 3, sample: 1,
-    rays: 0, policy: 'fmaac.safetensors', policy2: 'planner' };
+    rays: 0, k: 5, policy: 'fmaac.safetensors', policy2: 'planner' };
   const hash = formatHash(state);
-  assert.equal(hash, '#uavs=8&buildings=0&map=9&small=10&big=20&steps=500&seed=42&speed=3&sample=1&rays=0'
+  assert.equal(hash, '#uavs=8&buildings=0&map=9&small=10&big=20&steps=500&seed=42&speed=3&sample=1&rays=0&k=5'
     + '&policy=fmaac.safetensors&policy2=planner');
   assert.deepEqual(parseHash(hash), { values: state, problems: [] });
 });

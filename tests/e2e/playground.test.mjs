@@ -181,7 +181,29 @@ test('a link restores the scene it names', async () => {
     assert.equal(await other.inputValue('#speed'), '4');
     assert.equal(await other.inputValue('input[name=seed]'), '3');
     assert.equal(await other.textContent('#error'), '');
-    assert.match(other.url(), /#uavs=8&buildings=3&map=13&small=100&big=100&steps=3000&seed=3&speed=4&sample=0&rays=0&policy=planner$/);
+    assert.match(other.url(), /#uavs=8&buildings=3&map=13&small=100&big=100&steps=3000&seed=3&speed=4&sample=0&rays=0&k=0&policy=planner$/);
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+});
+
+test('the decision period knob overrides the trained one and travels in the link', async () => {
+  const { other, errors } = await openLink('#policy=maac.safetensors&k=1&speed=0');
+  try {
+    assert.equal(await other.evaluate(() => window.fmaac.playground.decision_period()), 1);
+    await other.waitForFunction(() => document.querySelector('#k-info').textContent === 'decides every 1 step(s)');
+    await other.fill('#k', '0');
+    await other.dispatchEvent('#k', 'change');
+    await other.waitForFunction(() => document.querySelector('#k-info').textContent.endsWith('(as trained)'));
+    const trained = await other.evaluate(() => window.fmaac.playground.decision_period());
+    assert.ok(trained > 1, `the bundled MAAC file decides every ${trained} steps`);
+    assert.match(other.url(), /&k=0&/);
+    await other.fill('#k', '51');
+    await other.dispatchEvent('#k', 'change');
+    await other.waitForFunction(() => document.querySelector('#error').textContent
+      === 'Decision period must be a whole number from 0 to 50, not 51');
+    assert.equal(await other.evaluate(() => window.fmaac.playground.decision_period()), trained);
     assert.deepEqual(errors, []);
   } finally {
     await other.close();
@@ -218,7 +240,7 @@ test('a copied link reproduces the same Score after the same number of steps', a
   try {
     await first.other.click('#copy-link');
     const copied = await first.other.inputValue('#link');
-    assert.match(copied, /sample=1&rays=0&policy=maac.safetensors$/);
+    assert.match(copied, /sample=1&rays=0&k=0&policy=maac.safetensors$/);
     const a = await run(first.other);
     const second = await openLink(new URL(copied).hash);
     try {
@@ -346,7 +368,7 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
 });
 
 test('side by side: a second policy in lockstep on the same layout, within the frame budget', async () => {
-  const { other, errors } = await openLink('#seed=5&policy=planner&policy2=maac.safetensors&speed=1');
+  const { other, errors } = await openLink('#seed=5&policy=planner&policy2=maac.safetensors&speed=4');
   try {
     await other.waitForFunction(() => !document.querySelector('#pane-b').hidden);
     assert.equal(await other.locator('#view canvas').count(), 2);
@@ -367,6 +389,8 @@ test('side by side: a second policy in lockstep on the same layout, within the f
       await other.waitForFunction((f) => window.fmaac.timing().frames > f + 60, f0, { timeout: 60_000 });
       return other.evaluate(() => window.fmaac.timing());
     };
+    await other.fill('#speed', '1');
+    await other.dispatchEvent('#speed', 'input');
     const two = await settle();
     figures.two_panes_frame_ms = two.frameMs;
     assert.ok(two.frameMs < 16, `two panes of 5 UAVs: ${two.frameMs.toFixed(2)} ms of script per frame`);

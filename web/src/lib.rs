@@ -84,6 +84,10 @@ pub struct Playground {
     /// Physics steps per decision: the policy file's, 1 for the planner
     /// and random play.
     period: u32,
+    /// The period the policy was trained with (1 for the planner and
+    /// random play), and the page's override of it (None: as trained).
+    own_period: u32,
+    period_override: Option<u32>,
     rng: EnvRng,
     seed: u32,
     episode: u32,
@@ -309,6 +313,13 @@ impl Playground {
         self.period
     }
 
+    /// Decides every `k` physics steps instead of as the policy was
+    /// trained (0: as trained), from the next decision on: to show what a
+    /// decision period does. Above 1000 is refused.
+    pub fn set_decision_period(&mut self, k: u32) -> Result<(), JsError> {
+        self.try_set_decision_period(k).map_err(js_error)
+    }
+
     /// The policy's name: heuristic, random or file.
     pub fn policy_name(&self) -> String {
         self.driver_name.clone()
@@ -443,6 +454,8 @@ impl Playground {
             file: None,
             mode: ActMode::Greedy,
             period: 1,
+            own_period: 1,
+            period_override: None,
             rng: EnvRng::new(seed as u64),
             seed,
             episode: 0,
@@ -490,6 +503,16 @@ impl Playground {
             return Err(e);
         }
         Ok(summary)
+    }
+
+    /// [`Playground::set_decision_period`]'s work.
+    pub fn try_set_decision_period(&mut self, k: u32) -> Result<(), PlaygroundError> {
+        if k > 1000 {
+            return Err(refuse(format!("the decision period must be from 0 (as trained) to 1000 steps, got {k}")));
+        }
+        self.period_override = (k > 0).then_some(k);
+        self.period = self.period_override.unwrap_or(self.own_period);
+        Ok(())
     }
 
     /// [`Playground::take_controls`]'s work.
@@ -547,7 +570,8 @@ impl Playground {
         self.env = env;
         self.driver = d;
         self.driver_name = driver;
-        self.period = period;
+        self.own_period = period;
+        self.period = self.period_override.unwrap_or(period);
         self.actions = vec![Action::Hover; n];
         self.probs = vec![0.0; n * Action::COUNT];
         self.episode = 0;

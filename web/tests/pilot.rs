@@ -66,3 +66,24 @@ fn the_log_holds_the_watched_uavs_events_with_their_step_and_reward() {
     pg.step(200);
     assert_eq!(pg.event_log(), "[]");
 }
+
+#[test]
+fn the_decision_period_can_be_overridden_and_restored() {
+    let mut pg = Playground::try_new(PAGE_WORLD, 3).unwrap();
+    let file = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../www/policies/maac.safetensors")).unwrap();
+    pg.try_load_policy(&file).unwrap();
+    let trained = pg.decision_period();
+    assert!(trained > 1, "the bundled MAAC file was trained with a decision period");
+    pg.try_set_decision_period(1).unwrap();
+    assert_eq!(pg.decision_period(), 1);
+    // An override outlives a change of policy; 0 goes back to as trained.
+    pg.try_set_policy("heuristic").unwrap();
+    assert_eq!(pg.decision_period(), 1);
+    pg.try_load_policy(&file).unwrap();
+    assert_eq!(pg.decision_period(), 1);
+    pg.try_set_decision_period(0).unwrap();
+    assert_eq!(pg.decision_period(), trained);
+    let err = pg.try_set_decision_period(1001).unwrap_err().to_string();
+    assert!(err.contains("from 0 (as trained) to 1000"), "{err}");
+    assert_eq!(pg.decision_period(), trained, "a refused period changes nothing");
+}
