@@ -594,6 +594,14 @@ async function main() {
     },
     // Selects UAV `i` (-1: none) as a click on it would.
     select,
+    // Where UAV `i` is drawn in the left pane, in page coordinates.
+    screenOf: (i) => {
+      const o = i * Playground.uav_stride();
+      const u = new Float32Array(memory.buffer, pg.uav_ptr(), pg.num_agents() * Playground.uav_stride());
+      const p = new THREE.Vector3(u[o], u[o + 1], u[o + 2]).project(view.camera);
+      const r = view.renderer.domElement.getBoundingClientRect();
+      return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
+    },
     // The last fast-forward's episodes, as they came in.
     fastForward: () => state.fastForward ?? [],
     timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames }),

@@ -417,6 +417,33 @@ test('side by side: a second policy in lockstep on the same layout, within the f
   }
 });
 
+test('on a tablet in portrait the panel goes below the view, and a tap selects a UAV', async () => {
+  const tablet = await browser.newContext({ viewport: { width: 768, height: 1024 }, hasTouch: true, isMobile: true });
+  const other = await tablet.newPage();
+  const errors = [];
+  other.on('pageerror', (e) => errors.push(String(e)));
+  try {
+    await other.goto(`${url}#seed=3&policy=planner&speed=0`);
+    await other.waitForSelector('body[data-policy-ready=true]', { state: 'attached', timeout: 30_000 });
+    const [view, panel] = await Promise.all(['#view', '#panel'].map((q) => other.locator(q).boundingBox()));
+    assert.ok(panel.y >= view.y + view.height - 1, `the panel (y ${panel.y}) is below the view`);
+    assert.ok(view.width >= 760 && panel.width >= 760, 'both full width');
+    const at = await other.evaluate(() => window.fmaac.screenOf(0));
+    await other.touchscreen.tap(at.x, at.y);
+    await other.waitForFunction(() => document.querySelector('#selected').textContent.startsWith('UAV 0:'));
+    // The knobs take a tap and typing as anywhere else.
+    await other.tap('input[name=num_agents]');
+    await other.fill('input[name=num_agents]', '4');
+    await other.dispatchEvent('input[name=num_agents]', 'change');
+    await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '4');
+    const shot = join(OUT, 'tablet.png');
+    await other.screenshot({ path: shot });
+    assert.deepEqual(errors, []);
+  } finally {
+    await tablet.close();
+  }
+});
+
 test('the policy index.json marks as default drives the UAVs from the start', async () => {
   // A page of its own, served an index whose default entry is the golden
   // F-MAAC file of core's tests: the mechanism, whatever www/policies holds.
