@@ -147,13 +147,41 @@ impl BoxStats {
     }
 }
 
+/// The box plots' x-axis labels: the policies' own, or, where the longest
+/// would not fit under its box (`slot` pixels at 14 px type, about 7.5 px
+/// a character), their numbers 1..n, and then a key says which is which.
+fn axis_labels(labels: &[&str], slot: f64) -> (Vec<String>, bool) {
+    let widest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * 7.5;
+    if widest <= slot {
+        (labels.iter().map(|l| l.to_string()).collect(), false)
+    } else {
+        ((1..=labels.len()).map(|k| k.to_string()).collect(), true)
+    }
+}
+
 fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, reports: &[(String, EvalReport)]) -> Result<()> {
-    let labels: Vec<&str> = reports.iter().map(|(l, _)| l.as_str()).collect();
+    let names: Vec<&str> = reports.iter().map(|(l, _)| l.as_str()).collect();
     let episodes = reports[0].1.means.episodes;
     let steps = reports[0].1.means.steps;
     let title = format!("Evaluation: {episodes} episodes x {steps} steps");
     let root = root.titled(&title, (FONT, 26)).map_err(err)?;
-    let n = labels.len();
+    let n = names.len();
+    let (w, h) = root.dim_in_pixel();
+    // A panel is half the width, less its margins and y labels.
+    let (labels, keyed) = axis_labels(&names, (w as f64 / 2.0 - 80.0) / n as f64);
+    let root = if keyed {
+        let rows = n.div_ceil(2);
+        let (body, key) = root.split_vertically(h.saturating_sub(22 * rows as u32 + 12));
+        for (k, name) in names.iter().enumerate() {
+            let at = (12 + (k % 2) as i32 * (w as i32 / 2), 6 + (k / 2) as i32 * 22);
+            let c = colour(k);
+            let style = TextStyle::from((FONT, 16).into_font()).color(&c);
+            key.draw(&Text::new(format!("{}: {name}", k + 1), at, style)).map_err(err)?;
+        }
+        body
+    } else {
+        root
+    };
     for (panel, (name, metric)) in root.split_evenly((2, 2)).iter().zip(METRICS) {
         let values: Vec<Vec<f64>> = reports.iter().map(|(_, r)| r.per_episode.iter().map(metric).collect()).collect();
         let hi = values.iter().flatten().copied().fold(f64::MIN, f64::max);
@@ -173,7 +201,7 @@ fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, reports: &[(Str
             .x_label_formatter(&|x| {
                 let k = x.round();
                 if (x - k).abs() < 1e-6 && k >= 0.0 {
-                    labels.get(k as usize).map(|l| l.to_string()).unwrap_or_default()
+                    labels.get(k as usize).cloned().unwrap_or_default()
                 } else {
                     String::new()
                 }
@@ -327,6 +355,24 @@ mod tests {
         assert_figures(&paths);
         assert!(std::fs::read_to_string(&paths[1]).unwrap().contains("heuristic"));
         assert!(box_plots(&d.join("none"), &[]).is_err());
+        std::fs::remove_dir_all(d).ok();
+    }
+
+    #[test]
+    fn long_policy_names_become_numbers_with_a_key() {
+        assert_eq!(axis_labels(&["random", "heuristic"], 200.0), (vec!["random".into(), "heuristic".into()], false));
+        let long = ["maac k5 n3 team0.5 crash30@1500+1000 shared H1", "heuristic"];
+        assert_eq!(axis_labels(&long, 200.0), (vec!["1".into(), "2".into()], true));
+        let cfg = EnvConfig { episode_len: 50, ..EnvConfig::default() };
+        let reports: Vec<(String, EvalReport)> = [(long[0], LoadedPolicy::Random), (long[1], LoadedPolicy::Heuristic)]
+            .into_iter()
+            .map(|(n, p)| (n.to_string(), evaluate(&cfg, &p, ActMode::Greedy, 2, 0, true).unwrap()))
+            .collect();
+        let d = tmp("boxes-keyed");
+        let paths = box_plots(&d.join("fig11"), &reports).unwrap();
+        assert_figures(&paths);
+        let svg = std::fs::read_to_string(&paths[1]).unwrap();
+        assert!(svg.contains("1: maac k5 n3") && svg.contains("2: heuristic"), "the key names both");
         std::fs::remove_dir_all(d).ok();
     }
 
