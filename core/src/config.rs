@@ -61,8 +61,15 @@ pub struct EnvConfig {
     /// destination. The paper pays a lone holder for flying toward the
     /// destination although it cannot carry the cube alone, so the
     /// shaping leads it away until it drops the cube (-8) before a partner
-    /// comes; with this on, leaving costs what coming back pays.
+    /// comes; with this on, leaving costs what coming back pays. Left out
+    /// of the JSON when off, so files written with it off stay readable
+    /// by versions that predate it.
+    #[serde(skip_serializing_if = "is_false")]
     pub lone_holder_waits: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Default for EnvConfig {
@@ -235,6 +242,17 @@ impl EnvConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lone_holder_waits_is_written_only_when_on() {
+        let off = serde_json::to_string(&EnvConfig::default()).unwrap();
+        assert!(!off.contains("lone_holder_waits"), "{off}");
+        let on = EnvConfig { lone_holder_waits: true, ..EnvConfig::default() };
+        let text = serde_json::to_string(&on).unwrap();
+        assert!(text.contains("\"lone_holder_waits\":true"), "{text}");
+        assert_eq!(EnvConfig::from_json(&text).unwrap(), on);
+        assert_eq!(EnvConfig::from_json(&off).unwrap(), EnvConfig::default());
+    }
 
     #[test]
     fn json_configs_must_be_objects_of_known_fields() {
