@@ -34,9 +34,9 @@ export function showProbs(pg, memory, i) {
 export const KEYS = { w: 1, arrowup: 1, s: 2, arrowdown: 2, d: 3, arrowright: 3, a: 4, arrowleft: 4, e: 5, q: 6 };
 
 // The selected UAV's events in words, newest first.
-function describe(e, selected) {
+export function describe(e, selected) {
   switch (e.type) {
-    case 'collision': return e.with.Uav !== undefined ? `hit UAV ${e.with.Uav}` : 'hit a building';
+    case 'collision': return e.with.uav !== undefined ? `hit UAV ${e.with.uav}` : 'hit a building';
     case 'small_picked_up': return 'picked up small cargo';
     case 'big_first_holder': return 'holds big cargo, waits for a partner';
     case 'big_paired': return `carries big cargo with UAV ${e.first === selected ? e.second : e.first}`;
