@@ -6,6 +6,7 @@
 import init, { Playground } from './pkg/fmaac_web.js';
 import * as THREE from 'three';
 import { BUILT_IN, WORLD, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
+import { cancelFastForward, startFastForward } from './fast-forward.js';
 import { copyFrame, makeScene } from './scene.js';
 import { KEYS, showEvents, showProbs, showSenses } from './uav-panel.js';
 
@@ -117,36 +118,6 @@ function paneStats(id, label, pg) {
   const s = pg.stats();
   $(id).textContent = `${label}: Score ${s.score.toFixed(1)} · big ${s.big} · collisions ${s.collisions}`;
   s.free();
-}
-
-// Per-episode results of a fast-forward: three rows of bars (Score, big
-// cargo, collisions), each scaled to its own largest value, one bar per
-// pane and episode (left pane blue, right pane orange).
-const PANE_COLOURS = ['#4da3ff', '#ffa94d'];
-
-function drawEpisodes(series, episodes) {
-  const c = $('ff-chart');
-  const ctx = c.getContext('2d');
-  ctx.clearRect(0, 0, c.width, c.height);
-  const rows = [['Score', 'score'], ['big', 'big'], ['collisions', 'collisions']];
-  const h = c.height / rows.length;
-  const all = series.flatMap((s) => s.episodes);
-  const slot = (c.width - 70) / Math.max(episodes, 1);
-  const w = slot / Math.max(series.length, 1);
-  ctx.font = '10px system-ui';
-  rows.forEach(([name, key], r) => {
-    const top = r * h;
-    const max = Math.max(1, ...all.map((e) => e[key]));
-    series.forEach((s, p) => {
-      ctx.fillStyle = PANE_COLOURS[p];
-      s.episodes.forEach((e) => {
-        const bar = (e[key] / max) * (h - 14);
-        ctx.fillRect(66 + e.index * slot + p * w, top + h - 4 - bar, Math.max(w - 1, 1), bar);
-      });
-    });
-    ctx.fillStyle = '#9aa4b2';
-    ctx.fillText(`${name} (max ${Number.isInteger(max) ? max : max.toFixed(1)})`, 2, top + h / 2 + 3);
-  });
 }
 
 // ---------------------------------------------------------------- main
@@ -415,63 +386,19 @@ async function main() {
     showMessages();
     showPeriod();
   });
-  // Fast-forward in a Web Worker running the same wasm: the page keeps its
-  // frame rate while whole episodes play.
-  let worker = null;
+  // Fast-forward every policy in view: the left pane's, and the right
+  // pane's if on.
   const fastForward = () => {
-    const episodes = check({ label: 'Episodes', min: 1, max: 1000 }, $('ff-episodes').value);
-    if (episodes.error) {
-      $('ff-summary').textContent = episodes.error;
-      return;
-    }
-    const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
-    // Every policy in view: the left pane's, and the right pane's if on.
     const panes = [{ label: linkPolicy() ?? 'policy file', policy: pg.policy_name(), bytes: state.policyBytes }];
     if (state.second) {
       panes.push({ label: $('policy2').value, policy: state.second.policy_name(), bytes: state.secondBytes });
     }
-    worker?.terminate();
-    worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-    const results = panes.map((p) => ({ label: p.label, episodes: [] }));
-    state.fastForward = results;
-    $('ff-run').disabled = true;
-    $('ff-cancel').disabled = false;
-    $('ff-progress').value = 0;
-    $('ff-summary').textContent = `running ${episodes.value} episodes of ${config.episode_len} steps...`;
-    drawEpisodes(results, episodes.value);
-    const finish = (text) => {
-      $('ff-run').disabled = false;
-      $('ff-cancel').disabled = true;
-      $('ff-summary').textContent = text;
-      worker?.terminate();
-      worker = null;
-      document.body.dataset.fastForward = 'done';
-    };
-    worker.onmessage = ({ data }) => {
-      if (data.progress) $('ff-progress').value = data.progress.steps / data.progress.total;
-      if (data.episode) {
-        results[data.episode.pane].episodes.push(data.episode);
-        drawEpisodes(results, episodes.value);
-      }
-      if (data.error) finish(`fast-forward failed: ${data.error}`);
-      if (data.done) {
-        const line = ({ label, episodes: eps }) => {
-          const n = eps.length;
-          const mean = (key) => (n ? eps.reduce((a, e) => a + e[key], 0) / n : 0);
-          return `${label}: ${n} episodes, mean Score ${mean('score').toFixed(2)}, big ${mean('big').toFixed(2)}, `
-            + `collisions ${mean('collisions').toFixed(1)}`;
-        };
-        finish(`${data.done.cancelled ? 'cancelled' : 'done'}. ${results.map(line).join('; ')}`);
-      }
-    };
-    worker.onerror = (e) => finish(`fast-forward failed: ${e.message}`);
-    document.body.dataset.fastForward = 'running';
-    worker.postMessage({ run: { config, seed: applied.seed, episodes: episodes.value, sample: $('sample').checked,
-      k: Number($('k').value),
-      panes: panes.map((p) => ({ policy: p.policy, bytes: p.policy === 'file' ? p.bytes : undefined })) } });
+    const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
+    state.fastForward = startFastForward({ config, seed: applied.seed, sample: $('sample').checked,
+      k: Number($('k').value), panes });
   };
   $('ff-run').addEventListener('click', fastForward);
-  $('ff-cancel').addEventListener('click', () => worker?.postMessage({ cancel: true }));
+  $('ff-cancel').addEventListener('click', cancelFastForward);
 
   // Selecting a UAV watches its events; the controls go with the selection.
   const select = (i) => {
