@@ -54,7 +54,7 @@ impl Env {
         }
         let n = self.env.config().num_agents;
         actions::read(actions, &[n], &["UAV"], &mut self.actions)?;
-        let step = self.env.step(&self.actions).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        let step = self.env.step(&self.actions).map_err(convert::value_error)?;
         let done = step.done;
         let obs = self.observations(py)?;
         let rewards = PyArray1::from_slice(py, self.env.rewards());
@@ -81,8 +81,7 @@ impl Env {
     /// The last step's events (pick-ups, deliveries, drops, collisions) as
     /// dicts with a `type` key, in the order they happened.
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = serde_json::to_value(self.env.events())
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        let v = serde_json::to_value(self.env.events()).map_err(convert::value_error)?;
         convert::json_to_py(py, &v)
     }
 

@@ -14,7 +14,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{PolicyFileError, config};
+use crate::{PolicyFileError, config, convert};
 
 /// Runs `policy` over every environment of a batch of observations and
 /// returns the actions `(..., N)` (int64) or, with `probs`, the
@@ -40,7 +40,7 @@ fn batch<'py>(
         return Err(PyValueError::new_err("observations must hold at least one UAV row"));
     }
     let view = array.readonly();
-    let flat = view.as_slice().map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let flat = view.as_slice().map_err(convert::value_error)?;
     if flat.iter().any(|x| !x.is_finite()) {
         return Err(PyValueError::new_err("observations must be finite (no NaN or inf)"));
     }
@@ -49,7 +49,7 @@ fn batch<'py>(
     match mode {
         None => {
             for (o, p) in flat.chunks_exact(n * d).zip(probs.chunks_exact_mut(n * Action::COUNT)) {
-                policy.probabilities(o, &layout, p).map_err(|e| PyValueError::new_err(e.to_string()))?;
+                policy.probabilities(o, &layout, p).map_err(convert::value_error)?;
             }
             let mut out = shape.clone();
             out[shape.len() - 1] = Action::COUNT;
@@ -60,7 +60,7 @@ fn batch<'py>(
             for ((o, p), a) in
                 flat.chunks_exact(n * d).zip(probs.chunks_exact_mut(n * Action::COUNT)).zip(actions.chunks_exact_mut(n))
             {
-                policy.act(o, &layout, mode, rng, p, a).map_err(|e| PyValueError::new_err(e.to_string()))?;
+                policy.act(o, &layout, mode, rng, p, a).map_err(convert::value_error)?;
             }
             let ints: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
             Ok(PyArray1::from_vec(py, ints).reshape(&shape[..shape.len() - 1])?.into_any())
