@@ -163,6 +163,18 @@ test("a knob's error names the knob and its range, marks it, and leaves the othe
   assert.equal(await page.getAttribute('input[name=num_buildings]', 'aria-invalid'), 'false');
 });
 
+/// Runs `body` on a fresh page opened at `hash` (once its policy is
+/// chosen), then checks that the page threw nothing and closes it.
+async function withLink(hash, body) {
+  const { other, errors } = await openLink(hash);
+  try {
+    await body(other);
+    assert.deepEqual(errors, []);
+  } finally {
+    await other.close();
+  }
+}
+
 /// A fresh page opened at `hash`, once its policy is chosen.
 async function openLink(hash) {
   const other = await browser.newPage({ viewport: { width: 960, height: 540 } });
@@ -174,23 +186,18 @@ async function openLink(hash) {
 }
 
 test('a link restores the scene it names', async () => {
-  const { other, errors } = await openLink('#uavs=8&seed=3&policy=planner&speed=4');
-  try {
+  await withLink('#uavs=8&seed=3&policy=planner&speed=4', async (other) => {
     await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '8');
     assert.equal(await other.inputValue('#policy'), 'heuristic');
     assert.equal(await other.inputValue('#speed'), '4');
     assert.equal(await other.inputValue('input[name=seed]'), '3');
     assert.equal(await other.textContent('#error'), '');
     assert.match(other.url(), /#uavs=8&buildings=3&map=13&small=100&big=100&steps=3000&seed=3&speed=4&sample=0&rays=0&k=0&policy=planner$/);
-    assert.deepEqual(errors, []);
-  } finally {
-    await other.close();
-  }
+  });
 });
 
 test('the decision period knob overrides the trained one and travels in the link', async () => {
-  const { other, errors } = await openLink('#policy=maac.safetensors&k=1&speed=0');
-  try {
+  await withLink('#policy=maac.safetensors&k=1&speed=0', async (other) => {
     assert.equal(await other.evaluate(() => window.fmaac.playground.decision_period()), 1);
     await other.waitForFunction(() => document.querySelector('#k-info').textContent === 'decides every 1 step(s)');
     await other.fill('#k', '0');
@@ -204,15 +211,11 @@ test('the decision period knob overrides the trained one and travels in the link
     await other.waitForFunction(() => document.querySelector('#error').textContent
       === 'Decision period must be a whole number from 0 to 50, not 51');
     assert.equal(await other.evaluate(() => window.fmaac.playground.decision_period()), trained);
-    assert.deepEqual(errors, []);
-  } finally {
-    await other.close();
-  }
+  });
 });
 
 test('a link with an invalid value says so and runs on the default', async () => {
-  const { other, errors } = await openLink('#uavs=banana&policy=nobody.safetensors');
-  try {
+  await withLink('#uavs=banana&policy=nobody.safetensors', async (other) => {
     await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '5');
     const message = await other.textContent('#error');
     assert.match(message, /UAVs must be a whole number from 1 to 64, not "banana" \(from the link\); using 5/);
@@ -221,10 +224,7 @@ test('a link with an invalid value says so and runs on the default', async () =>
     const before = Number((await other.textContent('#stat-steps')).split(' ')[0]);
     await other.waitForTimeout(500);
     assert.ok(Number((await other.textContent('#stat-steps')).split(' ')[0]) > before, 'it runs');
-    assert.deepEqual(errors, []);
-  } finally {
-    await other.close();
-  }
+  });
 });
 
 test('a copied link reproduces the same Score after the same number of steps', async () => {
@@ -262,8 +262,7 @@ test("the sensor view shows the selected UAV's observation as the native env com
   // steps on the page's default world, seed 3, from the native build.
   const pinned = JSON.parse(await readFile(join(ROOT, 'web/tests/fingerprints.json'), 'utf8')).planner_observation_200;
   const expected = [...new Float32Array(new Uint32Array(pinned).buffer)];
-  const { other, errors } = await openLink('#seed=3&policy=planner&speed=0');
-  try {
+  await withLink('#seed=3&policy=planner&speed=0', async (other) => {
     await other.evaluate(() => { window.fmaac.playground.step(200); window.fmaac.select(1); });
     await other.waitForFunction((n) => document.querySelectorAll('#senses .sense[data-value]').length === n,
       expected.length);
@@ -278,10 +277,7 @@ test("the sensor view shows the selected UAV's observation as the native env com
     await other.evaluate(() => document.querySelector('#selected').scrollIntoView());
     await other.screenshot({ path: shot });
     if (process.env.UPDATE_SCREENSHOT) await copyFile(shot, join(ROOT, 'docs/images/sensors.png'));
-    assert.deepEqual(errors, []);
-  } finally {
-    await other.close();
-  }
+  });
 });
 
 test('a keyboard-flown UAV moves as the keys say, and its events are logged', async () => {
@@ -328,8 +324,7 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     ?? join(process.env.CARGO_TARGET_DIR ?? join(ROOT, 'target'), 'debug/trainer');
   const expected = JSON.parse(execFileSync(trainer, ['eval', '--policy', join(WWW, 'policies/maac.safetensors'),
     '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
-  const { other, errors } = await openLink('#seed=3&steps=3000&speed=1&policy=maac.safetensors');
-  try {
+  await withLink('#seed=3&steps=3000&speed=1&policy=maac.safetensors', async (other) => {
     await other.fill('#ff-episodes', '5');
     // Frames of the page's own loop while the worker plays.
     const probe = other.evaluate(() => new Promise((done) => {
@@ -361,15 +356,11 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     await other.click('#ff-cancel');
     await other.waitForFunction(() => document.body.dataset.fastForward === 'done');
     assert.match(await other.textContent('#ff-summary'), /^cancelled\. maac\.safetensors: \d+ episodes/);
-    assert.deepEqual(errors, []);
-  } finally {
-    await other.close();
-  }
+  });
 });
 
 test('side by side: a second policy in lockstep on the same layout, within the frame budget', async () => {
-  const { other, errors } = await openLink('#seed=5&policy=planner&policy2=maac.safetensors&speed=4');
-  try {
+  await withLink('#seed=5&policy=planner&policy2=maac.safetensors&speed=4', async (other) => {
     await other.waitForFunction(() => !document.querySelector('#pane-b').hidden);
     assert.equal(await other.locator('#view canvas').count(), 2);
     const [a, b] = await other.evaluate(() => [window.fmaac.buildings(0), window.fmaac.buildings(1)]);
@@ -411,10 +402,7 @@ test('side by side: a second policy in lockstep on the same layout, within the f
     await other.selectOption('#policy2', '');
     await other.waitForFunction(() => document.querySelector('#pane-b').hidden);
     assert.doesNotMatch(other.url(), /policy2/);
-    assert.deepEqual(errors, []);
-  } finally {
-    await other.close();
-  }
+  });
 });
 
 test('on a tablet in portrait the panel goes below the view, and a tap selects a UAV', async () => {

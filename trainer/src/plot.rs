@@ -342,14 +342,19 @@ mod tests {
         assert!(svg.contains("<text"), "with its labels");
     }
 
+    /// Random play and the planner evaluated under the two names given.
+    fn random_and_planner(names: [&str; 2], steps: u32, episodes: usize) -> Vec<(String, EvalReport)> {
+        let cfg = EnvConfig { episode_len: steps, ..EnvConfig::default() };
+        names
+            .into_iter()
+            .zip([LoadedPolicy::Random, LoadedPolicy::Heuristic])
+            .map(|(n, p)| (n.to_string(), evaluate(&cfg, &p, ActMode::Greedy, episodes, 0, true).unwrap()))
+            .collect()
+    }
+
     #[test]
     fn box_plots_are_written_as_png_and_svg() {
-        let cfg = EnvConfig { episode_len: 100, ..EnvConfig::default() };
-        let reports: Vec<(String, EvalReport)> =
-            [("random", LoadedPolicy::Random), ("heuristic", LoadedPolicy::Heuristic)]
-                .into_iter()
-                .map(|(n, p)| (n.to_string(), evaluate(&cfg, &p, ActMode::Greedy, 4, 0, true).unwrap()))
-                .collect();
+        let reports = random_and_planner(["random", "heuristic"], 100, 4);
         let d = tmp("boxes");
         let paths = box_plots(&d.join("fig11"), &reports).unwrap();
         assert_figures(&paths);
@@ -363,11 +368,7 @@ mod tests {
         assert_eq!(axis_labels(&["random", "heuristic"], 200.0), (vec!["random".into(), "heuristic".into()], false));
         let long = ["maac k5 n3 team0.5 crash30@1500+1000 shared H1", "heuristic"];
         assert_eq!(axis_labels(&long, 200.0), (vec!["1".into(), "2".into()], true));
-        let cfg = EnvConfig { episode_len: 50, ..EnvConfig::default() };
-        let reports: Vec<(String, EvalReport)> = [(long[0], LoadedPolicy::Random), (long[1], LoadedPolicy::Heuristic)]
-            .into_iter()
-            .map(|(n, p)| (n.to_string(), evaluate(&cfg, &p, ActMode::Greedy, 2, 0, true).unwrap()))
-            .collect();
+        let reports = random_and_planner(long, 50, 2);
         let d = tmp("boxes-keyed");
         let paths = box_plots(&d.join("fig11"), &reports).unwrap();
         assert_figures(&paths);
