@@ -131,12 +131,13 @@ impl Ddpg {
             bail!("{} needs at least one agent", if centralised { "MADDPG" } else { "DDPG" });
         }
         let device = device.clone().autodiff();
-        device.seed(seed);
         let obs_dim = layout.len();
-        let actors = ActorBank::init(hyper.actor.clone(), layout, agents, &device);
         let per_agent = obs_dim + Action::COUNT;
         let inputs = if centralised { agents * per_agent } else { per_agent };
-        let critic = MlpCritic::init(agents, inputs, hyper.hidden, &device);
+        let (actors, critic) = crate::nets::seeded(&device, seed, || {
+            let actors = ActorBank::init(hyper.actor.clone(), layout, agents, &device);
+            (actors, MlpCritic::init(agents, inputs, hyper.hidden, &device))
+        });
         Ok(Self {
             nets: ActorCritic::new(
                 actors,

@@ -169,8 +169,7 @@ pub fn imitate(cfg: &ImitateConfig, device: &Device, progress: bool) -> Result<(
     cfg.validate()?;
     let (n, layout) = (cfg.env.num_agents, ObsLayout::new(cfg.env.resolved_radar_slots()));
     let device = device.clone().autodiff();
-    device.seed(cfg.seed);
-    let mut bank = ActorBank::init(cfg.arch.clone(), layout, n, &device);
+    let mut bank = crate::nets::seeded(&device, cfg.seed, || ActorBank::init(cfg.arch.clone(), layout, n, &device));
     let mut optim = AdamConfig::new().with_epsilon(1e-8).init();
     let mut data = Demos { obs: vec![Vec::new(); n], probs: vec![Vec::new(); n] };
     let mut rng = EnvRng::new(derive_seed(cfg.seed, STREAM, u64::MAX));

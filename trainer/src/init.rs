@@ -14,8 +14,7 @@ use crate::nets::actor::ActorBank;
 /// Untrained burn actors, one per UAV of `env`, from `seed`.
 pub fn random_nets(arch: &ActorArch, env: &EnvConfig, seed: u64, device: &Device) -> ActorBank {
     let layout = ObsLayout::new(env.resolved_radar_slots());
-    device.seed(seed);
-    ActorBank::init(arch.clone(), layout, env.num_agents, device)
+    crate::nets::seeded(device, seed, || ActorBank::init(arch.clone(), layout, env.num_agents, device))
 }
 
 /// A policy file of untrained actors, one per UAV of `env`.

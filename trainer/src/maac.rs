@@ -203,8 +203,6 @@ impl Maac {
             bail!("MAAC needs at least one agent");
         }
         let device = device.clone().autodiff();
-        device.seed(seed);
-        let actors = ActorBank::init(hyper.actor.clone(), layout, if hyper.shared { 1 } else { agents }, &device);
         let shape = CriticShape {
             agents,
             obs_dim: layout.len(),
@@ -213,7 +211,10 @@ impl Maac {
             dissimilarity: hyper.dissimilarity,
             shared: hyper.shared,
         };
-        let critic = AttentionCritic::init(shape, &device);
+        let (actors, critic) = crate::nets::seeded(&device, seed, || {
+            let actors = ActorBank::init(hyper.actor.clone(), layout, if hyper.shared { 1 } else { agents }, &device);
+            (actors, AttentionCritic::init(shape, &device))
+        });
         let critic_optim = AdamConfig::new()
             .with_epsilon(1e-8)
             .with_weight_decay(

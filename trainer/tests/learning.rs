@@ -2,10 +2,13 @@
 //! small config makes the greedy policy beat random play and every constant
 //! action, on evaluation seeds it never trained on, for two training seeds.
 //!
-//! Not bit-reproducible: the same build and seed trains a different policy
-//! from run to run (with 2 threads or with a 1-thread pool alike; the
-//! source of the difference is not found yet), so the test compares
-//! medians, which vary little, and holds the mean only to random play.
+//! Deterministic by seed: the two seeds train side by side in one process,
+//! and burn's CPU backend keeps one random generator per process, so the
+//! learners draw their initial parameters under a lock
+//! (`fmaac_trainer::nets::seeded`); before that lock the same build and
+//! seed trained a different policy from run to run. The test compares
+//! medians with random and constant play and the mean (carried by a few
+//! episodes) with random play only.
 //!
 //! Small config: 2 UAVs, a 4 x 4 map without buildings, 200-step episodes,
 //! 4 environments, batch 128, an update cycle every 50 steps, tau 0.01 and
@@ -20,11 +23,11 @@
 //! runs/fmaac-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
 //! --steps 200 --episodes 40 --seed 10000`; `--policy constant:down` and
 //! the other actions give the constant rows. Measured by this test (it
-//! prints them) on four runs of one build: greedy mean return 9.1-29.4
-//! (median 6.6-10.0) for seed 1 and 3.9-23.6 (median 6.4-8.2) for seed 2,
-//! against random play -1.87 (-0.84) and the best constant action, Down,
-//! 3.87 (1.64); the command line above gave 19.91 (11.90). The mean is
-//! carried by a few episodes and moves most. With 200 episodes
+//! prints them): greedy mean return 19.91 (median 11.90) for seed 1, the
+//! command line's figure, and 22.18 (16.80) for seed 2, against random
+//! play -1.87 (-0.84) and the best constant action, Down, 3.87 (1.64).
+//! Without the lock four runs gave 9.1-29.4 (median 6.6-10.0) for seed 1
+//! and 3.9-23.6 (6.4-8.2) for seed 2. With 200 episodes
 //! (1 600 updates) it was no better than random: the learner needs the
 //! updates.
 

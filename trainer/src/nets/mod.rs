@@ -43,3 +43,15 @@ pub(crate) fn one_hot(actions: &[u8], agents: usize, device: &Device) -> Tensor<
 pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.inner().into_data().try_to_vec::<f32>().unwrap_or_default()
 }
+
+/// Seeds `device`'s random generator and runs `init` (the draws of fresh
+/// parameters) under one lock: burn's CPU backend keeps one generator per
+/// process, so two runs initialising at once (`train --seeds --jobs`, or
+/// tests side by side) would interleave their draws, and neither run would
+/// be reproducible from its seed.
+pub fn seeded<T>(device: &burn::tensor::Device, seed: u64, init: impl FnOnce() -> T) -> T {
+    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    device.seed(seed);
+    init()
+}
