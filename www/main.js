@@ -150,6 +150,8 @@ async function main() {
   // seeds, seen through the same camera (`state.second`, null when off).
   let view2 = null;
   state.second = null;
+  // The applied world as an EnvConfig (the knobs without the seed).
+  const envConfig = () => Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
   // Both panes start the episode of `applied.seed` again.
   const restart = () => {
     pg.reset(applied.seed);
@@ -307,7 +309,7 @@ async function main() {
         if (!r.ok) throw new Error(`HTTP ${r.status}`);
         bytes = new Uint8Array(await r.arrayBuffer());
       }
-      const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
+      const config = envConfig();
       const next = new Playground(JSON.stringify(config), applied.seed);
       if (bytes) next.load_policy(bytes);
       else next.set_policy(BUILT_IN[name]);
@@ -393,7 +395,7 @@ async function main() {
     if (state.second) {
       panes.push({ label: $('policy2').value, policy: state.second.policy_name(), bytes: state.secondBytes });
     }
-    const config = Object.fromEntries(WORLD.filter((k) => k.field !== 'seed').map((k) => [k.field, applied[k.field]]));
+    const config = envConfig();
     state.fastForward = startFastForward({ config, seed: applied.seed, sample: $('sample').checked,
       k: Number($('k').value), panes });
   };

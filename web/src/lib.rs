@@ -81,11 +81,8 @@ pub struct Playground {
     driver_name: String,
     file: Option<PolicyFile>,
     mode: ActMode,
-    /// Physics steps per decision: the policy file's, 1 for the planner
-    /// and random play.
-    period: u32,
-    /// The period the policy was trained with (1 for the planner and
-    /// random play), and the page's override of it (None: as trained).
+    /// Physics steps per decision: the period the policy was trained with
+    /// (1 for the planner and random play), unless the page overrides it.
     own_period: u32,
     period_override: Option<u32>,
     rng: EnvRng,
@@ -209,7 +206,7 @@ impl Playground {
             self.record_events();
             // A file trained with a decision period holds its actions
             // for that many steps, as in training.
-            if fmaac_core::policy::decides_at(self.env.steps(), self.period) {
+            if fmaac_core::policy::decides_at(self.env.steps(), self.decision_period()) {
                 self.decide();
             }
         }
@@ -310,7 +307,7 @@ impl Playground {
 
     /// Physics steps per decision of the running policy (1: every step).
     pub fn decision_period(&self) -> u32 {
-        self.period
+        self.period_override.unwrap_or(self.own_period)
     }
 
     /// Decides every `k` physics steps instead of as the policy was
@@ -453,7 +450,6 @@ impl Playground {
             env,
             file: None,
             mode: ActMode::Greedy,
-            period: 1,
             own_period: 1,
             period_override: None,
             rng: EnvRng::new(seed as u64),
@@ -511,7 +507,6 @@ impl Playground {
             return Err(refuse(format!("the decision period must be from 0 (as trained) to 1000 steps, got {k}")));
         }
         self.period_override = (k > 0).then_some(k);
-        self.period = self.period_override.unwrap_or(self.own_period);
         Ok(())
     }
 
@@ -571,7 +566,6 @@ impl Playground {
         self.driver = d;
         self.driver_name = driver;
         self.own_period = period;
-        self.period = self.period_override.unwrap_or(period);
         self.actions = vec![Action::Hover; n];
         self.probs = vec![0.0; n * Action::COUNT];
         self.episode = 0;
