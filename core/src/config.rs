@@ -66,6 +66,19 @@ pub struct EnvConfig {
     /// by versions that predate it.
     #[serde(skip_serializing_if = "is_false")]
     pub lone_holder_waits: bool,
+    /// **Deviation**, off by default (a training lever): a big cube held by
+    /// one UAV calls a partner. The free UAV nearest to it is drawn to it
+    /// by the driving reward, whatever cargo is nearer, and the RADAR's
+    /// destination slot shows every UAV its driving target except a plain
+    /// pick-up: the destination when carrying, the cube for a called UAV
+    /// and (with `lone_holder_waits`) for a lone holder, which so tells
+    /// "alone" from "paired". The paper's RADAR has no such signal and its
+    /// reward pulls every free UAV to the nearest cargo, so partners seldom
+    /// come. It changes what the actors read: a policy file trained with it
+    /// plays with it ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
+    /// Left out of the JSON when off.
+    #[serde(skip_serializing_if = "is_false")]
+    pub partner_call: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -86,6 +99,7 @@ impl Default for EnvConfig {
             arena_margin: None,
             motor_cutoff: false,
             lone_holder_waits: false,
+            partner_call: false,
         }
     }
 }
@@ -244,14 +258,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lone_holder_waits_is_written_only_when_on() {
+    fn the_training_levers_are_written_only_when_on() {
         let off = serde_json::to_string(&EnvConfig::default()).unwrap();
-        assert!(!off.contains("lone_holder_waits"), "{off}");
-        let on = EnvConfig { lone_holder_waits: true, ..EnvConfig::default() };
-        let text = serde_json::to_string(&on).unwrap();
-        assert!(text.contains("\"lone_holder_waits\":true"), "{text}");
-        assert_eq!(EnvConfig::from_json(&text).unwrap(), on);
+        assert!(!off.contains("lone_holder_waits") && !off.contains("partner_call"), "{off}");
         assert_eq!(EnvConfig::from_json(&off).unwrap(), EnvConfig::default());
+        for (on, name) in [
+            (EnvConfig { lone_holder_waits: true, ..EnvConfig::default() }, "lone_holder_waits"),
+            (EnvConfig { partner_call: true, ..EnvConfig::default() }, "partner_call"),
+        ] {
+            let text = serde_json::to_string(&on).unwrap();
+            assert!(text.contains(&alloc::format!("\"{name}\":true")), "{text}");
+            assert_eq!(EnvConfig::from_json(&text).unwrap(), on);
+        }
     }
 
     #[test]

@@ -5,46 +5,111 @@
 //! the distance is measured after this step's move, so the reward pays for
 //! this step's motion; and when the target changes (pick-up, delivery, drop,
 //! another cargo becoming nearer) the step pays nothing and `d_prev`
-//! restarts, so no spurious jump is paid. With
-//! [`EnvConfig::lone_holder_waits`](crate::EnvConfig::lone_holder_waits) a
-//! big cube's lone first holder is drawn to the cube, not its destination,
-//! until a partner joins.
+//! restarts, so no spurious jump is paid. Two training levers, both off by
+//! default, change the targets ([`Rule`]): with
+//! [`EnvConfig::lone_holder_waits`] a big cube's lone first holder is drawn
+//! to the cube, not its destination, until a partner joins; with
+//! [`EnvConfig::partner_call`] the free UAV nearest to such a cube is drawn
+//! to it, whatever cargo is nearer.
 
 use alloc::vec::Vec;
 
+use crate::config::EnvConfig;
 use crate::math::{Real, Vec3, distance};
 use crate::params::DRIVING_GAIN;
 use crate::world::{CargoId, CargoKind, Carrier, World};
 
-/// Identity of a target: which cargo, and whether it is being delivered.
+/// Which targets the driving reward uses: the paper's, or with the two
+/// training levers of [`EnvConfig`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Rule {
+    /// [`EnvConfig::lone_holder_waits`].
+    pub lone_holder_waits: bool,
+    /// [`EnvConfig::partner_call`].
+    pub partner_call: bool,
+}
+
+impl Rule {
+    /// The rule a config asks for.
+    pub fn for_config(cfg: &EnvConfig) -> Self {
+        Self { lone_holder_waits: cfg.lone_holder_waits, partner_call: cfg.partner_call }
+    }
+}
+
+/// Why a UAV flies to its target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Holding nothing: the nearest cargo it can take hold of.
+    PickUp,
+    /// Holding nothing, called ([`EnvConfig::partner_call`]): a lone
+    /// holder's big cube, to join it.
+    Join,
+    /// A lone big holder that waits by its cube
+    /// ([`EnvConfig::lone_holder_waits`]).
+    Wait,
+    /// Holding: the cargo's destination.
+    Deliver,
+}
+
+/// Identity of a target: which cargo, and why.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct TargetKey {
     cargo: CargoId,
-    delivering: bool,
+    role: Role,
 }
 
-/// The target point of UAV `u`, if it has one; `lone_holder_waits` as in
-/// [`EnvConfig`](crate::EnvConfig::lone_holder_waits).
-pub fn target(world: &World, u: usize, lone_holder_waits: bool) -> Option<Vec3> {
-    target_of(world, u, lone_holder_waits).map(|(_, p)| p)
+/// The target point of UAV `u` under `rule`, if it has one, and why.
+pub fn target(world: &World, u: usize, rule: Rule) -> Option<(Role, Vec3)> {
+    target_of(world, u, rule).map(|(k, p)| (k.role, p))
 }
 
-fn target_of(world: &World, u: usize, lone_holder_waits: bool) -> Option<(TargetKey, Vec3)> {
+fn target_of(world: &World, u: usize, rule: Rule) -> Option<(TargetKey, Vec3)> {
     let uav = &world.uavs[u];
     if let Some(h) = uav.holding {
         let c = &world.cargo[world.cargo_index(h.cargo)?];
         // A lone holder cannot move the cube: with the option it stays by
-        // it. The key says "not delivering", so pairing restarts d_prev.
-        if lone_holder_waits && matches!(c.carrier, Carrier::One(_)) && h.kind == CargoKind::Big {
-            return Some((TargetKey { cargo: c.id, delivering: false }, c.position));
+        // it. The key's role changes on pairing, so d_prev restarts.
+        if rule.lone_holder_waits && matches!(c.carrier, Carrier::One(_)) && h.kind == CargoKind::Big {
+            return Some((TargetKey { cargo: c.id, role: Role::Wait }, c.position));
         }
-        return Some((TargetKey { cargo: c.id, delivering: true }, c.destination));
+        return Some((TargetKey { cargo: c.id, role: Role::Deliver }, c.destination));
+    }
+    if rule.partner_call
+        && let Some(call) = called_cube(world, u)
+    {
+        return Some(call);
     }
     let mut best: Option<(Real, TargetKey, Vec3)> = None;
     for c in world.cargo.iter().filter(|c| c.is_available()) {
         let d = distance(uav.position, c.position);
         if best.is_none_or(|(bd, ..)| d < bd) {
-            best = Some((d, TargetKey { cargo: c.id, delivering: false }, c.position));
+            best = Some((d, TargetKey { cargo: c.id, role: Role::PickUp }, c.position));
+        }
+    }
+    best.map(|(_, k, p)| (k, p))
+}
+
+/// The lone-held big cube that calls free UAV `u`, if any: each such cube
+/// calls the free UAV nearest to it (the lower index on a tie), so one
+/// partner answers each lone holder; a UAV called by several goes to the
+/// nearest.
+fn called_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
+    let me = world.uavs[u].position;
+    let mut best: Option<(Real, TargetKey, Vec3)> = None;
+    for c in world.cargo.iter().filter(|c| c.kind == CargoKind::Big && matches!(c.carrier, Carrier::One(_))) {
+        let nearest_free = world
+            .uavs
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.holding.is_none())
+            .map(|(j, o)| (distance(o.position, c.position), j))
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        if nearest_free.map(|(_, j)| j) != Some(u) {
+            continue;
+        }
+        let d = distance(me, c.position);
+        if best.is_none_or(|(bd, ..)| d < bd) {
+            best = Some((d, TargetKey { cargo: c.id, role: Role::Join }, c.position));
         }
     }
     best.map(|(_, k, p)| (k, p))
@@ -54,17 +119,16 @@ fn target_of(world: &World, u: usize, lone_holder_waits: bool) -> Option<(Target
 #[derive(Clone, Debug, Default)]
 pub struct DrivingReward {
     previous: Vec<Option<(TargetKey, Real)>>,
-    lone_holder_waits: bool,
+    rule: Rule,
 }
 
 impl DrivingReward {
     /// Remembers every UAV's current target and distance (episode start).
-    pub fn reset(&mut self, world: &World, lone_holder_waits: bool) {
-        self.lone_holder_waits = lone_holder_waits;
+    pub fn reset(&mut self, world: &World, rule: Rule) {
+        self.rule = rule;
         self.previous.clear();
         for u in 0..world.uavs.len() {
-            self.previous
-                .push(target_of(world, u, lone_holder_waits).map(|(k, p)| (k, distance(world.uavs[u].position, p))));
+            self.previous.push(target_of(world, u, rule).map(|(k, p)| (k, distance(world.uavs[u].position, p))));
         }
     }
 
@@ -72,8 +136,7 @@ impl DrivingReward {
     /// targets.
     pub fn step(&mut self, world: &World, rewards: &mut [Real]) {
         for (u, prev) in self.previous.iter_mut().enumerate() {
-            let now =
-                target_of(world, u, self.lone_holder_waits).map(|(k, p)| (k, distance(world.uavs[u].position, p)));
+            let now = target_of(world, u, self.rule).map(|(k, p)| (k, distance(world.uavs[u].position, p)));
             if let (Some((k0, d0)), Some((k1, d1))) = (*prev, now)
                 && k0 == k1
             {

@@ -7,7 +7,7 @@ use crate::action::Action;
 use crate::cargo;
 use crate::collision::{self, ContactTracker, Obstacle};
 use crate::config::{ConfigError, EnvConfig};
-use crate::driving::DrivingReward;
+use crate::driving::{DrivingReward, Rule};
 use crate::event::Event;
 use crate::layout::generate;
 use crate::math::{Real, Vec3, length};
@@ -141,7 +141,7 @@ impl Env {
     fn start_episode(&mut self) {
         self.contacts.clear();
         self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
-        self.driving.reset(&self.world, self.cfg.lone_holder_waits);
+        self.driving.reset(&self.world, Rule::for_config(&self.cfg));
         self.metrics = EpisodeMetrics::new(self.cfg.num_agents);
         self.rewards.fill(0.0);
         self.events.clear();
@@ -214,8 +214,9 @@ impl Env {
 
     fn observe(&mut self) {
         let len = self.layout.len();
+        let call = self.cfg.partner_call.then(|| Rule::for_config(&self.cfg));
         for (u, out) in self.observations.chunks_exact_mut(len).enumerate() {
-            sensors::observe(&self.world, &self.layout, &self.scale, u, out, &mut self.scratch);
+            sensors::observe(&self.world, &self.layout, call, &self.scale, u, out, &mut self.scratch);
         }
     }
 
@@ -286,7 +287,7 @@ impl Env {
     pub fn refresh_for_tests(&mut self) {
         self.contacts.clear();
         self.contacts.update(&self.world.uavs, &self.world.buildings, |_, _| {});
-        self.driving.reset(&self.world, self.cfg.lone_holder_waits);
+        self.driving.reset(&self.world, Rule::for_config(&self.cfg));
         self.observe();
     }
 }

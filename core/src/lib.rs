@@ -24,6 +24,9 @@
 //! - an optional arena bound, off by default ([`EnvConfig::arena_margin`]);
 //! - optionally, a lone big-cargo holder's driving target is its cube, not
 //!   the destination; off by default ([`EnvConfig::lone_holder_waits`]);
+//! - optionally, a lone holder calls the nearest free UAV: its driving
+//!   target is the cube and the RADAR's destination slot shows it; off by
+//!   default ([`EnvConfig::partner_call`]);
 //! - the driving reward pays for this step's motion and restarts when the
 //!   target changes ([`driving`]);
 //! - RADAR lists other UAVs nearest first, and compares each cargo kind's

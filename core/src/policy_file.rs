@@ -330,6 +330,16 @@ impl PolicyFile {
                 self.meta.layout.radar_slots
             )));
         }
+        // What the RADAR's destination slot shows depends on these two.
+        let shown = |c: &EnvConfig| (c.partner_call, c.partner_call && c.lone_holder_waits);
+        if shown(cfg) != shown(&self.meta.env) {
+            let (t, e) = (shown(&self.meta.env), shown(cfg));
+            return Err(PolicyError::Incompatible(format!(
+                "the actors were trained with partner_call {} (lone_holder_waits {}), the environment has \
+                 partner_call {} (lone_holder_waits {}); set both as the file's env says",
+                t.0, self.meta.env.lone_holder_waits, e.0, cfg.lone_holder_waits
+            )));
+        }
         if cfg.obs_scaling != self.meta.obs_scaling {
             return Err(PolicyError::Incompatible(format!(
                 "the actors were trained on {:?} observations, the environment gives {:?}",
@@ -339,10 +349,22 @@ impl PolicyFile {
         Ok(())
     }
 
-    /// `cfg` with the observation settings these actors need (RADAR slots
-    /// and scaling), so any number of UAVs can be driven round-robin.
+    /// `cfg` with the observation settings these actors need (RADAR slots,
+    /// scaling and, for a file trained with
+    /// [`EnvConfig::partner_call`], that lever and the lone-holder rule it
+    /// shows), so any number of UAVs can be driven round-robin.
     pub fn adapt_env(&self, cfg: EnvConfig) -> EnvConfig {
-        EnvConfig { radar_slots: Some(self.meta.layout.radar_slots), obs_scaling: self.meta.obs_scaling, ..cfg }
+        let trained = &self.meta.env;
+        // Without the call the lone-holder rule only shapes rewards, so the
+        // caller's choice stands.
+        let lone_holder_waits = if trained.partner_call { trained.lone_holder_waits } else { cfg.lone_holder_waits };
+        EnvConfig {
+            radar_slots: Some(self.meta.layout.radar_slots),
+            obs_scaling: self.meta.obs_scaling,
+            partner_call: trained.partner_call,
+            lone_holder_waits,
+            ..cfg
+        }
     }
 }
 

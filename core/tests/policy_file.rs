@@ -115,6 +115,25 @@ fn more_uavs_than_actors_reuse_them_round_robin() {
     assert_eq!(p.check_env(&p.adapt_env(cfg)), Ok(()));
 }
 
+/// `partner_call` changes what the RADAR's last slot shows, so a file
+/// trained with it plays with it (and its lone-holder rule), and one
+/// trained without it refuses an environment that has it.
+#[test]
+fn a_partner_call_file_plays_with_the_call() {
+    let mut p = policy(small_fusion(), 2, 3);
+    let plain = EnvConfig { num_agents: 2, ..EnvConfig::default() };
+    let called = EnvConfig { partner_call: true, lone_holder_waits: true, ..plain.clone() };
+    assert!(matches!(p.check_env(&called), Err(PolicyError::Incompatible(m)) if m.contains("partner_call")));
+    // Without the call the lone-holder rule only shapes rewards: it stays.
+    let expect = EnvConfig { radar_slots: Some(1), lone_holder_waits: true, ..plain.clone() };
+    assert_eq!(p.adapt_env(called.clone()), expect);
+    p.meta.env = called.clone();
+    assert!(matches!(p.check_env(&plain), Err(PolicyError::Incompatible(m)) if m.contains("partner_call")));
+    let adapted = p.adapt_env(EnvConfig { num_agents: 5, ..EnvConfig::default() });
+    assert!(adapted.partner_call && adapted.lone_holder_waits);
+    assert_eq!(p.check_env(&adapted), Ok(()));
+}
+
 /// Weights that pass validation but overflow on real observations give
 /// logits that are not numbers: an error that names the actor, never a
 /// silent Hover or Down.

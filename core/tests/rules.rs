@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+use fmaac_core::driving::{Role, Rule};
 use fmaac_core::math::{Vec3, distance};
 use fmaac_core::params::RAY_LENGTH;
 use fmaac_core::world::{Building, Carrier};
@@ -428,7 +429,7 @@ fn the_driving_target_is_the_nearest_cube_then_the_destination() {
     let cfg = EnvConfig { num_agents: 1, num_buildings: 0, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     let (small, big) = (cargo_pos(&env, CargoKind::Small), cargo_pos(&env, CargoKind::Big));
-    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, false).unwrap();
+    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, Rule::default()).unwrap().1;
     place(&mut env, 0, big + Vec3::new(0.0, 3.0, 0.0));
     assert_eq!(target(&env), big, "over the big cube");
     place(&mut env, 0, small + Vec3::new(0.0, 3.0, 0.0));
@@ -457,7 +458,8 @@ fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
         place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
         step(&mut env, &[H, H]);
         let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
-        let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, waits).unwrap();
+        let rule = Rule { lone_holder_waits: waits, partner_call: false };
+        let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, rule).unwrap().1;
         assert_eq!(target(&env), if waits { cube } else { dest }, "waits {waits}");
 
         // One step toward the destination, from rest 2 m above the cube.
@@ -493,6 +495,80 @@ fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
             assert!(r[0] > 10.0, "{}", r[0]);
         }
         assert_eq!(target(&env), dest);
+    }
+}
+
+/// `partner_call`: UAV 0 holds the big cube alone; UAV 1, the free UAV
+/// nearest to it, is called though the small cube is nearer to it, and
+/// UAV 2 (further from the big cube) keeps its pick-up. The RADAR's last
+/// slot shows the called UAV its cube and the lone holder (which waits) its
+/// cube too, not the destination; without the lever UAV 1 chases the small
+/// cube and reads zeros there. One driving step pays the approach to the
+/// called cube.
+#[test]
+fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
+    for call in [false, true] {
+        let cfg = EnvConfig {
+            num_agents: 3,
+            num_buildings: 0,
+            lone_holder_waits: true,
+            partner_call: call,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(cfg).unwrap();
+        env.reset(3);
+        let (cube, small) = (cargo_pos(&env, CargoKind::Big), cargo_pos(&env, CargoKind::Small));
+        park(&mut env, 1);
+        park(&mut env, 2);
+        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
+        step(&mut env, &[H, H, H]);
+        assert!(matches!(env.world().uavs[0].holding, Some(h) if h.kind == CargoKind::Big));
+        let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
+
+        // UAV 1 a quarter of the way from the small cube to the big one,
+        // UAV 2 on the far side of the small cube: both nearer to the small.
+        let one = small + (cube - small) * 0.25 + Vec3::new(0.0, 3.0, 0.0);
+        let two = small - (cube - small) * 0.5 + Vec3::new(0.0, 3.0, 0.0);
+        place(&mut env, 1, one);
+        place(&mut env, 2, two);
+        let rule = Rule { lone_holder_waits: true, partner_call: call };
+        let target = |env: &Env, u| fmaac_core::driving::target(env.world(), u, rule).unwrap();
+        let expect_one = if call { (Role::Join, cube) } else { (Role::PickUp, small) };
+        assert_eq!(target(&env, 1), expect_one, "call {call}");
+        assert_eq!(target(&env, 2), (Role::PickUp, small), "call {call}");
+        assert_eq!(target(&env, 0), (Role::Wait, cube), "call {call}");
+
+        let slot = |env: &Env, u| {
+            let o = env.observation(u).unwrap();
+            o[o.len() - 4..].to_vec()
+        };
+        let shown = |p: Vec3, at: Vec3| vec![p.x, p.y, p.z, distance(at, p)];
+        if call {
+            assert_eq!(slot(&env, 1), shown(cube, one));
+            assert_eq!(slot(&env, 0), shown(cube, env.world().uavs[0].position));
+        } else {
+            assert_eq!(slot(&env, 1), vec![0.0; 4]);
+            assert_eq!(slot(&env, 0), shown(dest, env.world().uavs[0].position));
+        }
+        assert_eq!(slot(&env, 2), vec![0.0; 4], "a plain pick-up shows nothing");
+
+        // One step of UAV 1 toward the big cube pays the approach with the
+        // call, and the retreat from the small cube without it.
+        let toward = cube - one;
+        let action = if toward.x.abs() > toward.z.abs() {
+            if toward.x > 0.0 { Action::Right } else { Action::Left }
+        } else if toward.z > 0.0 {
+            Action::Forward
+        } else {
+            Action::Backward
+        };
+        let (r, ev) = step(&mut env, &[H, action, H]);
+        assert!(ev.is_empty(), "{ev:?}");
+        let p1 = env.world().uavs[1].position;
+        let goal = if call { cube } else { small };
+        let expect = 0.5 * (distance(one, goal) - distance(p1, goal));
+        assert!((r[1] - expect).abs() < 1e-5, "call {call}: {} vs {expect}", r[1]);
+        assert!(if call { r[1] > 0.0 } else { r[1] < 0.0 }, "call {call}: {}", r[1]);
     }
 }
 

@@ -18,9 +18,10 @@ def parallel_env(config: dict | None = None, render_mode: str | None = None, **o
     ``config`` is a dict of ``EnvConfig`` fields (``num_agents``,
     ``num_buildings``, ``map_size``, ``max_small``, ``max_big``,
     ``episode_len``, ``radar_slots``, ``obs_scaling``, ``arena_margin``,
-    ``motor_cutoff``, ``lone_holder_waits``); keyword overrides win over it,
-    missing fields keep the paper's defaults. ``render_mode="rgb_array"``
-    makes ``render()`` return a top-down picture.
+    ``motor_cutoff``, ``lone_holder_waits``, ``partner_call``); keyword
+    overrides win over it, missing fields keep the paper's defaults.
+    ``render_mode="rgb_array"`` makes ``render()`` return a top-down
+    picture.
     """
     return ParallelEnv(config, render_mode=render_mode, **overrides)
 

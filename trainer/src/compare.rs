@@ -160,6 +160,7 @@ pub fn run_label(cfg: &TrainConfig) -> String {
         },
     );
     lever(cfg.env.lone_holder_waits, "wait".into());
+    lever(cfg.env.partner_call, "call".into());
     if let Some(n) = cfg.train_max_small {
         lever(true, format!("small{n}"));
     }

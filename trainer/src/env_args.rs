@@ -33,6 +33,12 @@ pub struct EnvArgs {
     /// rewards; see `EnvConfig::lone_holder_waits`).
     #[arg(long)]
     pub lone_holder_waits: bool,
+    /// Let a lone big-cargo holder call the nearest free UAV: its driving
+    /// reward and the RADAR's destination slot point it at the cube (a
+    /// deviation that changes the observation; the policy file records it;
+    /// see `EnvConfig::partner_call`).
+    #[arg(long)]
+    pub partner_call: bool,
 }
 
 impl EnvArgs {
@@ -62,6 +68,9 @@ impl EnvArgs {
         }
         if self.lone_holder_waits {
             cfg.lone_holder_waits = true;
+        }
+        if self.partner_call {
+            cfg.partner_call = true;
         }
         cfg.validate().context("invalid environment config")?;
         Ok(cfg)

@@ -57,10 +57,12 @@ pub struct Scratch {
     neighbours: Vec<(Real, usize)>,
 }
 
-/// Writes the observation of UAV `u` into `out` (`layout.len()` floats).
+/// Writes the observation of UAV `u` into `out` (`layout.len()` floats);
+/// `call` is the driving rule when [`EnvConfig::partner_call`] is on.
 pub fn observe(
     world: &crate::world::World,
     layout: &ObsLayout,
+    call: Option<crate::driving::Rule>,
     scale: &Scale,
     u: usize,
     out: &mut [Real],
@@ -68,5 +70,5 @@ pub fn observe(
 ) {
     raycast::write(world, u, &mut out[layout.raycast.range()]);
     ins::write(world, u, scale, &mut out[layout.ins.range()]);
-    radar::write(world, layout.radar_slots, u, scale, &mut out[layout.radar.range()], &mut scratch.neighbours);
+    radar::write(world, layout.radar_slots, call, u, scale, &mut out[layout.radar.range()], &mut scratch.neighbours);
 }

@@ -4,6 +4,7 @@
 use alloc::vec::Vec;
 
 use super::{Scale, cargo_one_hot};
+use crate::driving::{self, Role, Rule};
 use crate::math::{Real, Vec3, distance};
 use crate::params::RADAR_CARGO_RANGE;
 use crate::world::{CargoKind, World};
@@ -26,10 +27,13 @@ fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
 /// - nearest available big and small cargo positions (6) and distances (2),
 ///   zeros for a kind with none within 15 m (**deviation**: the original
 ///   compared the small distance against the big one);
-/// - holding: destination position (3) and distance (1), else zeros.
+/// - holding: destination position (3) and distance (1), else zeros; with
+///   `call` ([`EnvConfig::partner_call`](crate::EnvConfig::partner_call))
+///   the driving target under that rule instead, zeros for a plain pick-up.
 pub fn write(
     world: &World,
     slots: usize,
+    call: Option<Rule>,
     u: usize,
     scale: &Scale,
     out: &mut [Real],
@@ -77,10 +81,12 @@ pub fn write(
     for found in [big, small] {
         put(out, &mut at, &[found.map_or(0.0, |(d, _)| d / scale.distance)]);
     }
-    let held = world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo));
-    if let Some(i) = held {
-        let dest = world.cargo[i].destination;
-        put(out, &mut at, &point(dest, scale));
-        put(out, &mut at, &[distance(me, dest) / scale.distance]);
+    let shown = match call {
+        None => world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo)).map(|i| world.cargo[i].destination),
+        Some(rule) => driving::target(world, u, rule).filter(|&(role, _)| role != Role::PickUp).map(|(_, p)| p),
+    };
+    if let Some(p) = shown {
+        put(out, &mut at, &point(p, scale));
+        put(out, &mut at, &[distance(me, p) / scale.distance]);
     }
 }
