@@ -74,6 +74,10 @@ pub struct UpdateStats {
     /// Standard deviation of the actors' advantages over the batch.
     #[serde(default)]
     pub advantage_std: Option<f64>,
+    /// PPO: the share of samples whose probability ratio left the clip
+    /// range.
+    #[serde(default)]
+    pub clip_fraction: Option<f64>,
 }
 
 /// Everything a checkpoint holds of a learner: named parameter sets and

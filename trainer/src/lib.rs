@@ -20,6 +20,7 @@ pub mod learner;
 pub mod maac;
 pub mod nets;
 pub mod plot;
+pub mod ppo;
 pub mod replay;
 pub mod stats;
 pub mod summarize;

@@ -400,6 +400,7 @@ impl Learner for Maac {
             q_mean: Some(q_mean),
             target_mean: Some(target_mean),
             advantage_std: Some(advantage_std),
+            clip_fraction: None,
         }
     }
 }

@@ -259,6 +259,28 @@ struct TrainArgs {
     /// = 1 / reward scale].
     #[arg(long, value_name = "NATS")]
     target_entropy: Option<f64>,
+    /// The shared actor of MAPPO and IPPO: `maac` (the MLP) or `fusion`
+    /// (F-MAAC's sensor fusion) [default: maac].
+    #[arg(long, value_enum)]
+    actor: Option<ArchName>,
+    /// PPO: decisions per environment in one rollout segment [default: 25].
+    #[arg(long)]
+    rollout_len: Option<usize>,
+    /// PPO: passes over each segment [default: 10].
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// PPO: minibatches per pass [default: 1].
+    #[arg(long)]
+    minibatches: Option<usize>,
+    /// PPO: the surrogate's and the value loss's clip range [default: 0.2].
+    #[arg(long)]
+    clip: Option<f64>,
+    /// PPO: GAE's lambda [default: 0.95].
+    #[arg(long)]
+    gae_lambda: Option<f64>,
+    /// PPO: entropy bonus weight [default: 0.01].
+    #[arg(long)]
+    entropy_coef: Option<f64>,
     /// Where the networks train: `cpu` (burn's flex backend) or `wgpu`
     /// (a GPU, in a build with `--features wgpu`).
     #[arg(long, default_value = "cpu")]
@@ -316,7 +338,52 @@ impl TrainArgs {
         set!(batch <- batch);
         set!(buffer <- buffer);
         set!(checkpoint_every <- checkpoint_every);
+        let ppo_flags = [
+            ("--actor", self.actor.is_some()),
+            ("--rollout-len", self.rollout_len.is_some()),
+            ("--epochs", self.epochs.is_some()),
+            ("--minibatches", self.minibatches.is_some()),
+            ("--clip", self.clip.is_some()),
+            ("--gae-lambda", self.gae_lambda.is_some()),
+            ("--entropy-coef", self.entropy_coef.is_some()),
+        ];
+        if !self.algo.is_on_policy()
+            && let Some((flag, _)) = ppo_flags.iter().find(|f| f.1)
+        {
+            anyhow::bail!("{flag} is a MAPPO / IPPO setting; {} has none", self.algo.name());
+        }
         match &mut c.hyper {
+            Hyper::Ppo(h) => {
+                let replay_only = [
+                    ("--dissimilarity", self.dissimilarity.is_some()),
+                    ("--reward-scale", self.reward_scale.is_some()),
+                    ("--heads", self.heads.is_some()),
+                    ("--tau", self.tau.is_some()),
+                    ("--target-entropy", self.target_entropy.is_some()),
+                    ("--share (MAPPO's one actor is always shared)", self.share),
+                    ("--steps-per-update", self.steps_per_update.is_some()),
+                    ("--updates-per-cycle", self.updates_per_cycle.is_some()),
+                    ("--batch", self.batch.is_some()),
+                    ("--buffer", self.buffer.is_some()),
+                    ("--raw-rewards", self.raw_rewards),
+                ];
+                if let Some((flag, _)) = replay_only.iter().find(|f| f.1) {
+                    anyhow::bail!("{flag} is a replay learners' setting; {} has none", self.algo.name());
+                }
+                if let Some(a) = self.actor {
+                    h.actor = arch_of(a).0;
+                }
+                set!(gamma <- gamma in h);
+                set!(lr_critic <- lr_critic in h);
+                set!(lr_actor <- lr_actor in h);
+                set!(value_hidden <- hidden in h);
+                set!(rollout_len <- rollout_len in h);
+                set!(epochs <- epochs in h);
+                set!(minibatches <- minibatches in h);
+                set!(clip <- clip in h);
+                set!(gae_lambda <- gae_lambda in h);
+                set!(entropy_coef <- entropy_coef in h);
+            }
             Hyper::Maac(h) => {
                 set!(dissimilarity <- dissimilarity in h);
                 set!(gamma <- gamma in h);

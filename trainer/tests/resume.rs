@@ -33,6 +33,7 @@ fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
     match &mut c.hyper {
         Hyper::Maac(h) => (h.hidden, h.heads) = (16, 2),
         Hyper::Ddpg(h) => h.hidden = 16,
+        Hyper::Ppo(h) => (h.value_hidden, h.rollout_len, h.epochs, h.minibatches) = (16, 10, 2, 2),
     }
     c
 }
@@ -93,6 +94,30 @@ fn resumes(algo: Algo) {
     assert_eq!((config.algo, config.episodes), (algo, 4), "config.json keeps the run's own config");
     fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
     std::fs::remove_dir_all(d).ok();
+}
+
+/// MAPPO's run stopped at a checkpoint and resumed is the run that never
+/// stopped: the same episodes, the same actor at the end.
+#[test]
+fn a_resumed_mappo_run_is_the_run_that_never_stopped() {
+    let (whole, split) = (dir("mappo-whole"), dir("mappo-split"));
+    train(&whole, tiny(Algo::Mappo, 6), None, &opts(false)).unwrap();
+    train(&split, tiny(Algo::Mappo, 2), None, &opts(false)).unwrap();
+    let resumed = train(&split, tiny(Algo::Mappo, 2), Some(6), &opts(true)).unwrap();
+    assert_eq!(resumed.episodes, 6);
+    let records = |d: &Path| -> Vec<EpisodeRecord> {
+        std::fs::read_to_string(d.join("metrics.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| EpisodeRecord { wall_seconds: 0.0, ..serde_json::from_str(l).unwrap() })
+            .collect()
+    };
+    assert_eq!(records(&whole), records(&split));
+    let actors = |d: &Path| fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap().actors;
+    assert_eq!(actors(&whole), actors(&split));
+    assert_eq!(actors(&whole).len(), 1, "one shared actor");
+    std::fs::remove_dir_all(whole).ok();
+    std::fs::remove_dir_all(split).ok();
 }
 
 #[test]

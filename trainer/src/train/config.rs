@@ -8,6 +8,7 @@ use fmaac_core::EnvConfig;
 
 use crate::ddpg::DdpgHyper;
 use crate::maac::MaacHyper;
+use crate::ppo::PpoHyper;
 
 /// The learners `trainer train` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
@@ -22,6 +23,10 @@ pub enum Algo {
     Maddpg,
     /// DDPG: each agent's critic sees only its own observation and action.
     Ddpg,
+    /// MAPPO: PPO with one shared actor and a centralised value function.
+    Mappo,
+    /// IPPO: MAPPO with each UAV's value from its own observation.
+    Ippo,
 }
 
 impl Algo {
@@ -32,6 +37,8 @@ impl Algo {
             Self::Fmaac => "fmaac",
             Self::Maddpg => "maddpg",
             Self::Ddpg => "ddpg",
+            Self::Mappo => "mappo",
+            Self::Ippo => "ippo",
         }
     }
 
@@ -41,7 +48,15 @@ impl Algo {
             Self::Maac => Hyper::Maac(MaacHyper::maac()),
             Self::Fmaac => Hyper::Maac(MaacHyper::fmaac()),
             Self::Maddpg | Self::Ddpg => Hyper::Ddpg(DdpgHyper::paper()),
+            Self::Mappo => Hyper::Ppo(PpoHyper::mappo()),
+            Self::Ippo => Hyper::Ppo(PpoHyper::ippo()),
         }
+    }
+
+    /// The on-policy learners (MAPPO, IPPO), which learn from rollout
+    /// segments instead of a replay buffer.
+    pub fn is_on_policy(self) -> bool {
+        matches!(self, Self::Mappo | Self::Ippo)
     }
 
     /// The attention-critic learners (MAAC, F-MAAC), against the baselines.
@@ -59,6 +74,8 @@ pub enum Hyper {
     Maac(MaacHyper),
     /// MADDPG and DDPG.
     Ddpg(DdpgHyper),
+    /// MAPPO and IPPO.
+    Ppo(PpoHyper),
 }
 
 impl Hyper {
@@ -67,6 +84,7 @@ impl Hyper {
         match self {
             Self::Maac(h) => &h.actor,
             Self::Ddpg(h) => &h.actor,
+            Self::Ppo(h) => &h.actor,
         }
     }
 
@@ -75,6 +93,7 @@ impl Hyper {
         match self {
             Self::Maac(h) => h.validate(),
             Self::Ddpg(h) => h.validate(),
+            Self::Ppo(h) => h.validate(),
         }
     }
 }
@@ -173,6 +192,9 @@ pub struct TrainConfig {
     pub train_max_small: Option<u32>,
 }
 
+/// Environments of the on-policy learners by default.
+pub const ON_POLICY_ENVS: usize = 32;
+
 fn one() -> u32 {
     1
 }
@@ -204,7 +226,9 @@ impl TrainConfig {
         Self {
             algo,
             episodes: 20_000,
-            envs: 1,
+            // The on-policy learners need many environments at once (the
+            // paper has none; MAPPO's reference uses 8 to 128).
+            envs: if algo.is_on_policy() { ON_POLICY_ENVS } else { 1 },
             steps_per_update: if algo.is_maac() { 250 } else { 100 },
             updates_per_cycle: if algo.is_maac() { 2 } else { 1 },
             batch: 1024,
@@ -254,6 +278,12 @@ impl TrainConfig {
                 h.target_entropy = Some(1.0);
             }
             Hyper::Ddpg(h) => h.tau = 0.01,
+            // GAE(lambda) in place of n-step targets; the replay settings
+            // do not apply.
+            Hyper::Ppo(_) => {
+                c.n_step = 1;
+                c.envs = ON_POLICY_ENVS;
+            }
         }
         c
     }
@@ -268,6 +298,7 @@ impl TrainConfig {
         match &self.hyper {
             Hyper::Maac(h) => h.gamma,
             Hyper::Ddpg(h) => h.gamma,
+            Hyper::Ppo(h) => h.gamma,
         }
     }
 
@@ -371,7 +402,31 @@ impl TrainConfig {
             }
             (Hyper::Maac(_), a) if !a.is_maac() => bail!("{} needs DDPG hyperparameters, not MAAC's", a.name()),
             (Hyper::Ddpg(_), a) if a.is_maac() => bail!("{} needs MAAC hyperparameters, not DDPG's", a.name()),
+            (Hyper::Ppo(_), a) if !a.is_on_policy() => bail!("{} needs its own hyperparameters, not PPO's", a.name()),
+            (Hyper::Maac(_) | Hyper::Ddpg(_), a) if a.is_on_policy() => {
+                bail!("{} needs PPO hyperparameters", a.name())
+            }
+            (Hyper::Ppo(h), a) if h.centralised_value != (a == Algo::Mappo) => bail!(
+                "{} has {} value function; centralised_value must be {}",
+                a.name(),
+                if a == Algo::Mappo { "a centralised" } else { "each UAV's own" },
+                a == Algo::Mappo
+            ),
             _ => {}
+        }
+        if self.algo.is_on_policy() {
+            for (field, set) in [
+                ("n_step", self.n_step > 1),
+                ("guide_envs", self.guide_envs > 0),
+                ("actor_warmup", self.actor_warmup > 0),
+            ] {
+                if set {
+                    bail!(
+                        "{field} is a replay learners' setting; {} learns on-policy (GAE, no planner data)",
+                        self.algo.name()
+                    );
+                }
+            }
         }
         Ok(())
     }

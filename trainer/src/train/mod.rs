@@ -11,8 +11,10 @@
 pub mod checkpoint;
 pub mod config;
 pub mod many;
+mod on_policy;
 pub mod rollout;
 mod run;
 
 pub use config::{Algo, Hyper, TrainConfig};
+pub use on_policy::new_ppo;
 pub use run::{EpisodeRecord, RunOptions, RunSummary, new_learner, train};

@@ -80,6 +80,9 @@ pub struct EpisodeRecord {
     /// See `reward_mean`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reward_std: Option<f64>,
+    /// PPO: the mean share of samples whose ratio left the clip range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_fraction: Option<f64>,
 }
 
 /// How `train` runs.
@@ -116,21 +119,24 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Environment steps per second in this session, updates included.
     pub env_steps_per_sec: f64,
+    /// Seconds of this session spent in rollouts (choosing actions and
+    /// stepping the environments), without the updates.
+    pub rollout_seconds: f64,
     /// Mean episode reward of the last (up to) 20 episodes the actors flew.
     pub recent_mean_reward: f64,
     /// The policy file written.
     pub policy: PathBuf,
 }
 
-const CONFIG: &str = "config.json";
-const METRICS: &str = "metrics.jsonl";
-const CHECKPOINT: &str = "checkpoint.safetensors";
-const POLICY: &str = "policy.safetensors";
+pub(super) const CONFIG: &str = "config.json";
+pub(super) const METRICS: &str = "metrics.jsonl";
+pub(super) const CHECKPOINT: &str = "checkpoint.safetensors";
+pub(super) const POLICY: &str = "policy.safetensors";
 
 /// Opens the run folder: a fresh run writes `config.json` (refusing a
 /// folder that already holds a run); a resumed one reads it back (with a
 /// new episode budget if given) and loads the checkpoint.
-fn open(
+pub(super) fn open(
     dir: &Path,
     fresh: TrainConfig,
     resume: bool,
@@ -169,14 +175,14 @@ fn open(
 
 /// Keeps the first `episodes` complete lines of the metrics log: episodes
 /// logged after the checkpoint are played again.
-fn truncate_log(path: &Path, episodes: u64) -> Result<()> {
+pub(super) fn truncate_log(path: &Path, episodes: u64) -> Result<()> {
     let text = fs::read_to_string(path).unwrap_or_default();
     let kept: String = text.split_inclusive('\n').filter(|l| l.ends_with('\n')).take(episodes as usize).collect();
     crate::io::write_atomic(path, kept.as_bytes())
 }
 
 /// Deletes the temporary files of atomic writes a killed session left.
-fn remove_stale_temp_files(dir: &Path) {
+pub(super) fn remove_stale_temp_files(dir: &Path) {
     let Ok(entries) = fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -186,7 +192,7 @@ fn remove_stale_temp_files(dir: &Path) {
     }
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+pub(super) fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (mut s, mut n) = (0.0, 0usize);
     for x in v {
         s += x;
@@ -205,6 +211,11 @@ pub fn new_learner(cfg: &TrainConfig, device: &Device) -> Result<Box<dyn Learner
             let centralised = cfg.algo == super::Algo::Maddpg;
             Box::new(Ddpg::new(h.clone(), centralised, layout, n, seed, device)?)
         }
+        Hyper::Ppo(_) => bail!(
+            "{} learns on-policy, without a replay learner's critic of every action; this needs MAAC, F-MAAC, \
+             MADDPG or DDPG",
+            cfg.algo.name()
+        ),
     })
 }
 
@@ -229,11 +240,64 @@ fn start_actors(cfg: &TrainConfig, learner: &mut dyn Learner, path: &Path) -> Re
     learner.load_actors(&actors).with_context(context)
 }
 
-fn policy_file(cfg: &TrainConfig, learner: &dyn Learner, episodes: u64) -> Result<PolicyFile> {
+/// The policy file of `actors` after `episodes` episodes of the run.
+pub(super) fn policy_file(cfg: &TrainConfig, actors: Vec<fmaac_core::nn::Actor>, episodes: u64) -> Result<PolicyFile> {
     let (arch, env) = (cfg.hyper.actor().clone(), cfg.env.clone());
-    let mut file = crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, learner.export_actors()?)?;
+    let mut file = crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, actors)?;
     file.meta.decision_period = cfg.decision_period;
     Ok(file)
+}
+
+/// The run's bar (hidden without `opts.progress`), at `episodes` done.
+pub(super) fn progress_bar(dir: &Path, cfg: &TrainConfig, opts: &RunOptions, episodes: u64) -> ProgressBar {
+    let bar = match (&opts.bars, opts.progress) {
+        (_, false) => ProgressBar::hidden(),
+        (Some(group), true) => group.add(ProgressBar::new(cfg.episodes)),
+        (None, true) => ProgressBar::new(cfg.episodes),
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} episodes  {msg}  ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    if opts.bars.is_some() {
+        bar.set_prefix(dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    }
+    bar.set_position(episodes);
+    bar.reset_eta();
+    bar
+}
+
+/// The log line of an episode that just ended in `env`, with the mean of
+/// `stats`, the updates made while it ran.
+pub(super) fn record(env: &fmaac_core::Env, episode: u64, progress: &Progress, stats: &[UpdateStats]) -> EpisodeRecord {
+    let m = |f: fn(&UpdateStats) -> f64| mean(stats.iter().map(f));
+    let mo = |f: fn(&UpdateStats) -> Option<f64>| mean(stats.iter().filter_map(f));
+    let em = env.metrics();
+    EpisodeRecord {
+        episode,
+        env_steps: progress.env_steps,
+        mean_episode_reward: em.mean_return(),
+        small: em.small_delivered,
+        big: em.big_delivered,
+        score: em.score() as f64,
+        movement: em.movement,
+        collisions: em.collisions,
+        updates: progress.updates,
+        critic_loss: m(|s| s.critic_loss),
+        actor_loss: m(|s| s.actor_loss),
+        policy_entropy: m(|s| s.policy_entropy),
+        attention_entropy: mo(|s| s.attention_entropy),
+        dissimilarity_nonzero: mo(|s| s.dissimilarity_nonzero),
+        wall_seconds: progress.wall_seconds,
+        guided: false,
+        alpha: mo(|s| s.alpha),
+        q_mean: mo(|s| s.q_mean),
+        target_mean: mo(|s| s.target_mean),
+        advantage_std: mo(|s| s.advantage_std),
+        reward_mean: None,
+        reward_std: None,
+        clip_fraction: mo(|s| s.clip_fraction),
+    }
 }
 
 /// Trains (or resumes) the run in `dir` to its episode budget.
@@ -251,6 +315,9 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
     fs::create_dir_all(dir).with_context(|| format!("cannot create run folder {}", dir.display()))?;
     let (cfg, ckpt) = open(dir, fresh, opts.resume, episodes)?;
     remove_stale_temp_files(dir);
+    if cfg.algo.is_on_policy() {
+        return super::on_policy::run(dir, cfg, ckpt, opts);
+    }
     let n = cfg.env.num_agents;
     let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
     let mut learner = new_learner(&cfg, &opts.device)?;
@@ -270,26 +337,14 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         .open(dir.join(METRICS))
         .with_context(|| format!("cannot open {}", dir.join(METRICS).display()))?;
 
-    let bar = match (&opts.bars, opts.progress) {
-        (_, false) => ProgressBar::hidden(),
-        (Some(group), true) => group.add(ProgressBar::new(cfg.episodes)),
-        (None, true) => ProgressBar::new(cfg.episodes),
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} episodes  {msg}  ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    if opts.bars.is_some() {
-        bar.set_prefix(dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
-    }
-    bar.set_position(progress.episodes);
-    bar.reset_eta();
+    let bar = progress_bar(dir, &cfg, opts, progress.episodes);
 
     let session = Instant::now();
     let (base_wall, base_steps) = (progress.wall_seconds, progress.env_steps);
     let mut recent: VecDeque<f64> = VecDeque::new();
     let mut batch = Batch::default();
     let mut last_checkpoint = progress.episodes / cfg.checkpoint_every;
+    let mut rollout_seconds = 0.0;
     while progress.episodes < cfg.episodes {
         let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
         if rollouts.len() != k {
@@ -300,7 +355,9 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {
+            let started = Instant::now();
             let (done, steps) = rollouts.step(&mut buffer)?;
+            rollout_seconds += started.elapsed().as_secs_f64();
             let before = progress.env_steps;
             progress.env_steps += steps;
             // A cycle every `steps_per_update` decisions over all
@@ -320,8 +377,6 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             }
         }
         progress.wall_seconds = base_wall + session.elapsed().as_secs_f64();
-        let m = |f: fn(&UpdateStats) -> f64| mean(stats.iter().map(f));
-        let mo = |f: fn(&UpdateStats) -> Option<f64>| mean(stats.iter().filter_map(f));
         let (reward_mean, reward_std) = if buffer.is_empty() {
             (None, None)
         } else {
@@ -330,30 +385,11 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         };
         let mut lines = String::new();
         for (j, (env, guided)) in rollouts.envs().enumerate() {
-            let em = env.metrics();
             let rec = EpisodeRecord {
-                episode: progress.episodes + j as u64 + 1,
-                env_steps: progress.env_steps,
-                mean_episode_reward: em.mean_return(),
-                small: em.small_delivered,
-                big: em.big_delivered,
-                score: em.score() as f64,
-                movement: em.movement,
-                collisions: em.collisions,
-                updates: progress.updates,
-                critic_loss: m(|s| s.critic_loss),
-                actor_loss: m(|s| s.actor_loss),
-                policy_entropy: m(|s| s.policy_entropy),
-                attention_entropy: mo(|s| s.attention_entropy),
-                dissimilarity_nonzero: mo(|s| s.dissimilarity_nonzero),
-                wall_seconds: progress.wall_seconds,
                 guided,
-                alpha: mo(|s| s.alpha),
-                q_mean: mo(|s| s.q_mean),
-                target_mean: mo(|s| s.target_mean),
-                advantage_std: mo(|s| s.advantage_std),
                 reward_mean,
                 reward_std,
+                ..record(env, progress.episodes + j as u64 + 1, &progress, &stats)
             };
             if !guided {
                 recent.push_back(rec.mean_episode_reward);
@@ -376,12 +412,15 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             let ckpt =
                 Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner: learner.state()? };
             ckpt.save(&dir.join(CHECKPOINT))?;
-            crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, learner.as_ref(), progress.episodes)?)?;
+            crate::io::write_policy(
+                &dir.join(POLICY),
+                &policy_file(&cfg, learner.export_actors()?, progress.episodes)?,
+            )?;
         }
     }
     bar.finish_and_clear();
     if ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes) && !dir.join(POLICY).exists() {
-        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, learner.as_ref(), progress.episodes)?)?;
+        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, learner.export_actors()?, progress.episodes)?)?;
     }
     let session_steps = progress.env_steps - base_steps;
     Ok(RunSummary {
@@ -390,6 +429,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         updates: progress.updates,
         wall_seconds: progress.wall_seconds,
         env_steps_per_sec: session_steps as f64 / session.elapsed().as_secs_f64().max(1e-9),
+        rollout_seconds,
         recent_mean_reward: mean(recent.iter().copied()).unwrap_or(0.0),
         policy: dir.join(POLICY),
     })
