@@ -290,3 +290,86 @@ pub fn update(
         })
     })
 }
+
+/// One learner's figures in `trainer bench train`.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainRate {
+    /// The learner.
+    pub algo: String,
+    /// Episodes trained.
+    pub episodes: u64,
+    /// Environment steps over all environments.
+    pub env_steps: u64,
+    /// Updates made (PPO: gradient steps).
+    pub updates: u64,
+    /// Wall time of the run (s).
+    pub seconds: f64,
+    /// End to end: environment steps per second, rollouts and updates.
+    pub env_steps_per_sec: f64,
+    /// The rollout phase alone: environment steps per second of the time
+    /// spent choosing actions and stepping the environments.
+    pub rollout_env_steps_per_sec: f64,
+}
+
+/// Result of `trainer bench train`: a learner beside a baseline learner,
+/// measured in the same process.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainBench {
+    /// The learner measured.
+    #[serde(flatten)]
+    pub learner: TrainRate,
+    /// The baseline, trained the same number of episodes.
+    pub baseline: TrainRate,
+    /// `learner.env_steps_per_sec / baseline.env_steps_per_sec`.
+    pub speedup_vs_baseline: f64,
+    /// The same ratio for the rollout phase alone.
+    pub rollout_speedup_vs_baseline: f64,
+}
+
+/// Trains `cfg` (into a temporary run folder, removed afterwards) and
+/// reports its rates.
+pub fn train_rate(cfg: &crate::train::TrainConfig, device: &burn::tensor::Device) -> Result<TrainRate> {
+    let dir = std::env::temp_dir().join(format!("fmaac-bench-train-{}-{}", cfg.algo.name(), std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let opts = crate::train::RunOptions::new(false, false, device.clone());
+    let start = Instant::now();
+    let run = crate::train::train(&dir, cfg.clone(), None, &opts);
+    let seconds = start.elapsed().as_secs_f64();
+    std::fs::remove_dir_all(&dir).ok();
+    let run = run?;
+    Ok(TrainRate {
+        algo: cfg.algo.name().into(),
+        episodes: run.episodes,
+        env_steps: run.env_steps,
+        updates: run.updates,
+        seconds,
+        env_steps_per_sec: run.env_steps as f64 / seconds.max(1e-9),
+        rollout_env_steps_per_sec: run.env_steps as f64 / run.rollout_seconds.max(1e-9),
+    })
+}
+
+/// `learner` and `baseline` each trained `episodes` episodes from their
+/// `five-uav` presets on `env`, one after the other.
+pub fn train(
+    learner: crate::train::Algo,
+    baseline: crate::train::Algo,
+    env: &EnvConfig,
+    episodes: u64,
+    device: &burn::tensor::Device,
+) -> Result<TrainBench> {
+    let config = |algo| {
+        let mut c = crate::train::TrainConfig::five_uav(algo);
+        c.env = EnvConfig { obs_scaling: fmaac_core::ObsScaling::Scaled, ..env.clone() };
+        c.episodes = episodes;
+        c.checkpoint_every = episodes.max(1);
+        c
+    };
+    let learner = train_rate(&config(learner), device)?;
+    let baseline = train_rate(&config(baseline), device)?;
+    Ok(TrainBench {
+        speedup_vs_baseline: learner.env_steps_per_sec / baseline.env_steps_per_sec.max(1e-9),
+        rollout_speedup_vs_baseline: learner.rollout_env_steps_per_sec / baseline.rollout_env_steps_per_sec.max(1e-9),
+        learner,
+        baseline,
+    })
+}

@@ -79,18 +79,26 @@ pub struct ExperimentOptions {
     pub device: Device,
     /// Curves and evaluation.
     pub compare: CompareOptions,
+    /// Learners added to the experiment's own (e.g. MAPPO beside Fig. 9's
+    /// four), on the same seeds and budget; on-policy ones keep their own
+    /// environment count.
+    pub with: Vec<Algo>,
 }
 
 /// The runs of `exp`: every learner on every seed, paper settings.
 pub fn jobs(exp: Experiment, opts: &ExperimentOptions) -> Vec<Job> {
     let episodes = opts.episodes.unwrap_or(exp.paper_episodes());
     let mut jobs = Vec::new();
-    for &algo in exp.algos() {
+    let mut algos = exp.algos().to_vec();
+    algos.extend(opts.with.iter().filter(|a| !exp.algos().contains(a)));
+    for algo in algos {
         for &seed in &opts.seeds {
             let mut config = TrainConfig::paper(algo);
             config.seed = seed;
             config.episodes = episodes;
-            config.envs = opts.envs;
+            if !algo.is_on_policy() {
+                config.envs = opts.envs;
+            }
             config.env = opts.env.clone();
             let dir = opts.out.join(format!("{}-s{seed}", algo.name()));
             jobs.push(Job { dir, config, start: Start::Auto });

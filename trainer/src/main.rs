@@ -625,6 +625,10 @@ struct ExperimentArgs {
     /// Runs trained at once.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
+    /// Learners to add to the experiment's own, comma-separated (e.g.
+    /// `mappo,ippo`); on-policy ones keep their own --envs default.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    with: Vec<Algo>,
     /// Folder of the runs and results [default: runs/fig9; runs/fig10 for
     /// fig10 and table7, which share their runs].
     #[arg(long)]
@@ -679,6 +683,29 @@ enum BenchCommand {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+    },
+    /// A short training run of a learner beside a baseline learner, both
+    /// from their `five-uav` presets on the same scene, in one process:
+    /// environment steps per second end to end and in the rollout phase
+    /// alone.
+    Train {
+        /// The learner.
+        #[arg(long, value_enum, default_value_t = Algo::Mappo)]
+        algo: Algo,
+        /// The baseline learner.
+        #[arg(long, value_enum, default_value_t = Algo::Fmaac)]
+        baseline: Algo,
+        /// Episodes each trains (1000 steps each).
+        #[arg(long, default_value_t = 64)]
+        episodes: u64,
+        /// `cpu` or `wgpu` (see `train --device`).
+        #[arg(long, default_value = "cpu")]
+        device: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        env: EnvArgs,
     },
     /// One learner update (critic, all actors, targets) at the paper's
     /// shapes: 5 agents, 84-float observations, batch 1024.
@@ -868,6 +895,30 @@ fn main() -> Result<()> {
                 );
             }
         }
+        Command::Bench(BenchCommand::Train { algo, baseline, episodes, device, json, env }) => {
+            let device = device_of(&device)?;
+            let b = bench::train(algo, baseline, &env.resolve(None)?, episodes, &device)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b)?);
+            } else {
+                for r in [&b.learner, &b.baseline] {
+                    println!(
+                        "{}: {} episodes, {} env steps, {} updates in {:.1} s\n  env_steps_per_sec {:.0}\n  rollout_env_steps_per_sec {:.0}",
+                        r.algo,
+                        r.episodes,
+                        r.env_steps,
+                        r.updates,
+                        r.seconds,
+                        r.env_steps_per_sec,
+                        r.rollout_env_steps_per_sec
+                    );
+                }
+                println!(
+                    "speedup_vs_baseline {:.2}\nrollout_speedup_vs_baseline {:.2}",
+                    b.speedup_vs_baseline, b.rollout_speedup_vs_baseline
+                );
+            }
+        }
         Command::Bench(BenchCommand::Update { algo, batch, updates, device, json, env }) => {
             let device = device_of(&device)?;
             let b = bench::update(algo, &env.resolve(None)?, batch, updates, &device)?;
@@ -904,6 +955,7 @@ fn main() -> Result<()> {
                 progress: !a.quiet,
                 device: device_of(&a.device)?,
                 compare: a.flags.options(a.quiet),
+                with: a.with.clone(),
             };
             // The command is recorded only for an experiment that can run.
             fmaac_trainer::experiment::validate(exp, &opts)?;

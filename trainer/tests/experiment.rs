@@ -1,5 +1,5 @@
-//! `trainer experiment` end to end at a toy budget: every learner on two
-//! seeds, then the comparison's figures, table and evaluations; re-running
+//! `trainer experiment` end to end at a toy budget: every learner (and
+//! MAPPO, added with `with`) on two seeds, then the comparison's figures, table and evaluations; re-running
 //! with a larger budget continues the same runs.
 
 #![allow(clippy::unwrap_used)]
@@ -8,7 +8,7 @@ use burn::tensor::Device;
 use fmaac_core::{EnvConfig, ObsScaling};
 use fmaac_trainer::compare::CompareOptions;
 use fmaac_trainer::experiment::{Experiment, ExperimentOptions, run};
-use fmaac_trainer::train::EpisodeRecord;
+use fmaac_trainer::train::{Algo, EpisodeRecord};
 
 fn lines(path: &std::path::Path) -> Vec<EpisodeRecord> {
     std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
@@ -42,17 +42,18 @@ fn fig9_at_a_toy_budget_writes_its_figures_and_resumes() {
             quiet: true,
             ..CompareOptions::default()
         },
+        with: vec![Algo::Mappo],
     };
     let first = run(Experiment::Fig9, &opts).unwrap();
     let labels: Vec<&str> = first.table.iter().map(|r| r.label.as_str()).collect();
-    assert_eq!(labels, ["ddpg", "maddpg", "maac", "fmaac", "random", "heuristic"]);
-    assert!(first.table[..4].iter().all(|r| r.runs == 2 && r.episodes == 2));
+    assert_eq!(labels, ["ddpg", "maddpg", "maac", "fmaac", "mappo", "random", "heuristic"]);
+    assert!(first.table[..5].iter().all(|r| r.runs == 2 && r.episodes == 2));
     for name in ["rewards.png", "rewards.svg", "boxplots.png", "boxplots.svg", "table.md", "compare.json"] {
         let len = std::fs::metadata(out.join(name)).map(|m| m.len()).unwrap_or(0);
         assert!(len > 100, "{name}: {len} bytes");
     }
     assert!(std::fs::read_to_string(out.join("table.md")).unwrap().contains("| fmaac | 2 | 2 |"));
-    assert_eq!(first.curves.len(), 4);
+    assert_eq!(first.curves.len(), 5);
     assert!(first.curves.iter().all(|c| c.x.len() == 2));
 
     // The same command with a larger budget continues each run.
@@ -60,7 +61,7 @@ fn fig9_at_a_toy_budget_writes_its_figures_and_resumes() {
     opts.parallel = 1;
     let second = run(Experiment::Fig9, &opts).unwrap();
     assert!(second.curves.iter().all(|c| c.x.len() == 3));
-    for run in ["ddpg-s1", "maddpg-s2", "maac-s1", "fmaac-s2"] {
+    for run in ["ddpg-s1", "maddpg-s2", "maac-s1", "fmaac-s2", "mappo-s1"] {
         let episodes: Vec<u64> = lines(&out.join(run).join("metrics.jsonl")).iter().map(|e| e.episode).collect();
         assert_eq!(episodes, [1, 2, 3], "{run}");
     }

@@ -1,6 +1,7 @@
 //! The learning test the trainer issue asks for: a short F-MAAC run on a
 //! small config makes the greedy policy beat random play on evaluation
-//! seeds it never trained on, for two training seeds.
+//! seeds it never trained on, for two training seeds; and the same for
+//! MAPPO, which must beat every constant action too.
 //!
 //! Not reproducible run to run yet: the two seeds train side by side in
 //! one process and burn's CPU backend keeps one random generator per
@@ -40,10 +41,9 @@ use fmaac_trainer::eval::{LoadedPolicy, evaluate};
 use fmaac_trainer::stats::Summary;
 use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
 
-/// Trains seed `seed` on the small config and checks its greedy policy
-/// against random play and every constant action on the same 40 episodes.
-fn learns(seed: u64) {
-    let mut cfg = TrainConfig::paper(Algo::Fmaac);
+/// The small config, with `algo`'s settings for it.
+fn small(algo: Algo, seed: u64) -> TrainConfig {
+    let mut cfg = TrainConfig::paper(algo);
     cfg.env = EnvConfig {
         num_agents: 2,
         map_size: 4,
@@ -52,15 +52,31 @@ fn learns(seed: u64) {
         obs_scaling: ObsScaling::Scaled,
         ..EnvConfig::default()
     };
-    cfg.episodes = 1000;
-    cfg.envs = 4;
-    cfg.batch = 128;
-    cfg.steps_per_update = 50;
     cfg.checkpoint_every = 100;
     cfg.seed = seed;
-    let Hyper::Maac(h) = &mut cfg.hyper else { unreachable!("F-MAAC has MAAC hyperparameters") };
-    (h.tau, h.reward_scale) = (0.01, 10.0);
-    let dir = std::env::temp_dir().join(format!("fmaac-learning-{}-s{seed}", std::process::id()));
+    match &mut cfg.hyper {
+        Hyper::Maac(h) => {
+            (h.tau, h.reward_scale) = (0.01, 10.0);
+            cfg.episodes = 1000;
+            cfg.envs = 4;
+            cfg.batch = 128;
+            cfg.steps_per_update = 50;
+        }
+        // MAPPO's defaults (32 environments, segments of 25 decisions);
+        // 640 episodes are 20 batches, 160 updates of 10 epochs.
+        Hyper::Ppo(_) => cfg.episodes = 640,
+        Hyper::Ddpg(_) => unreachable!("the learning test trains F-MAAC and MAPPO"),
+    }
+    cfg
+}
+
+/// Trains `algo` with seed `seed` on the small config and checks its
+/// greedy policy against random play and every constant action on the
+/// same 40 episodes; `beat_constants` also asks it to beat the best
+/// constant action's mean (by 2) and median.
+fn learns(algo: Algo, seed: u64, beat_constants: bool) {
+    let cfg = small(algo, seed);
+    let dir = std::env::temp_dir().join(format!("fmaac-learning-{}-{}-s{seed}", algo.name(), std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     let opts = RunOptions::new(false, false, Device::flex());
     let run = train(&dir, cfg.clone(), None, &opts).unwrap();
@@ -77,9 +93,10 @@ fn learns(seed: u64) {
         constants.iter().map(|(a, s)| (*a, f(s))).max_by(|x, y| x.1.total_cmp(&y.1)).expect("seven actions")
     };
     let (best_mean, best_median) = (best(|s| s.mean), best(|s| s.median));
+    let name = algo.name();
     eprintln!(
-        "seed {seed} mean return: trained {:.2} (median {:.2}), random {:.2} (median {:.2}), best constant {:?} {:.2} \
-         (best median: {:?} {:.2})",
+        "{name} seed {seed} mean return: trained {:.2} (median {:.2}), random {:.2} (median {:.2}), best constant \
+         {:?} {:.2} (best median: {:?} {:.2})",
         trained.mean,
         trained.median,
         random.mean,
@@ -89,17 +106,50 @@ fn learns(seed: u64) {
         best_median.0,
         best_median.1
     );
-    assert!(trained.mean > random.mean + 2.0, "seed {seed}: trained {:.2} vs random {:.2}", trained.mean, random.mean);
-    assert!(trained.median > random.median, "seed {seed}: median {:.2} vs random's", trained.median);
+    assert!(
+        trained.mean > random.mean + 2.0,
+        "{name} seed {seed}: trained {:.2} vs random {:.2}",
+        trained.mean,
+        random.mean
+    );
+    assert!(trained.median > random.median, "{name} seed {seed}: median {:.2} vs random's", trained.median);
+    if beat_constants {
+        assert!(
+            trained.mean > best_mean.1 + 2.0,
+            "{name} seed {seed}: trained {:.2} vs {:?} {:.2}",
+            trained.mean,
+            best_mean.0,
+            best_mean.1
+        );
+        assert!(
+            trained.median > best_median.1,
+            "{name} seed {seed}: median {:.2} vs {:?}'s",
+            trained.median,
+            best_median.0
+        );
+    }
     std::fs::remove_dir_all(dir).ok();
 }
 
 #[test]
 fn a_short_fmaac_run_beats_random_and_constant_play_seed_1() {
-    learns(1);
+    learns(Algo::Fmaac, 1, false);
 }
 
 #[test]
 fn a_short_fmaac_run_beats_random_and_constant_play_seed_2() {
-    learns(2);
+    learns(Algo::Fmaac, 2, false);
+}
+
+/// MAPPO on the same small config: its run is reproducible (its only
+/// random draws besides the locked initialisation are the run's own
+/// streams), so it is held to the constant actions too.
+#[test]
+fn a_short_mappo_run_beats_random_and_constant_play_seed_1() {
+    learns(Algo::Mappo, 1, true);
+}
+
+#[test]
+fn a_short_mappo_run_beats_random_and_constant_play_seed_2() {
+    learns(Algo::Mappo, 2, true);
 }

@@ -400,12 +400,12 @@ impl TrainConfig {
             (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
                 bail!("MAAC has no dissimilarity layer; use --algo fmaac or --dissimilarity off")
             }
-            (Hyper::Maac(_), a) if !a.is_maac() => bail!("{} needs DDPG hyperparameters, not MAAC's", a.name()),
-            (Hyper::Ddpg(_), a) if a.is_maac() => bail!("{} needs MAAC hyperparameters, not DDPG's", a.name()),
-            (Hyper::Ppo(_), a) if !a.is_on_policy() => bail!("{} needs its own hyperparameters, not PPO's", a.name()),
             (Hyper::Maac(_) | Hyper::Ddpg(_), a) if a.is_on_policy() => {
                 bail!("{} needs PPO hyperparameters", a.name())
             }
+            (Hyper::Ppo(_), a) if !a.is_on_policy() => bail!("{} needs its own hyperparameters, not PPO's", a.name()),
+            (Hyper::Maac(_), a) if !a.is_maac() => bail!("{} needs DDPG hyperparameters, not MAAC's", a.name()),
+            (Hyper::Ddpg(_), a) if a.is_maac() => bail!("{} needs MAAC hyperparameters, not DDPG's", a.name()),
             (Hyper::Ppo(h), a) if h.centralised_value != (a == Algo::Mappo) => bail!(
                 "{} has {} value function; centralised_value must be {}",
                 a.name(),
@@ -492,6 +492,33 @@ mod tests {
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, TrainConfig::paper(Algo::Fmaac));
         assert!(serde_json::from_str::<TrainConfig>(&json.replace("\"batch\"", "\"batchh\"")).is_err());
+    }
+
+    #[test]
+    fn the_on_policy_learners_refuse_replay_settings_and_foreign_hyperparameters() {
+        for algo in [Algo::Mappo, Algo::Ippo] {
+            TrainConfig::paper(algo).validate().unwrap();
+            let c = TrainConfig::five_uav(algo);
+            c.validate().unwrap();
+            assert_eq!((c.decision_period, c.n_step, c.team_reward, c.envs), (5, 1, 0.5, ON_POLICY_ENVS));
+            for (bad, field) in [
+                (TrainConfig { n_step: 3, ..c.clone() }, "n_step"),
+                (TrainConfig { guide_envs: 1, ..c.clone() }, "guide_envs"),
+                (TrainConfig { actor_warmup: 5, ..c.clone() }, "actor_warmup"),
+            ] {
+                assert!(bad.validate().unwrap_err().to_string().contains(field), "{}: {field}", algo.name());
+            }
+            let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+            assert_eq!(back, c, "PPO's settings read back as PPO's");
+        }
+        let mut c = TrainConfig::paper(Algo::Ippo);
+        c.hyper = Hyper::Ppo(PpoHyper::mappo());
+        assert!(c.validate().unwrap_err().to_string().contains("centralised_value"));
+        c.hyper = Algo::Maac.hyper();
+        assert!(c.validate().unwrap_err().to_string().contains("PPO"));
+        let mut c = TrainConfig::paper(Algo::Maac);
+        c.hyper = Algo::Mappo.hyper();
+        assert!(c.validate().unwrap_err().to_string().contains("PPO's"));
     }
 
     #[test]
