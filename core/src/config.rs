@@ -247,6 +247,16 @@ impl EnvConfig {
         Ok(cfg)
     }
 
+    /// The same scene under the paper's rules: without the training
+    /// levers (`lone_holder_waits`, `partner_call`). Evaluations score every
+    /// policy on it, so the planner and random play read the paper's
+    /// observations; a policy file trained with a lever that changes what
+    /// its actors read turns it back on for them
+    /// ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
+    pub fn paper_rules(&self) -> Self {
+        Self { lone_holder_waits: false, partner_call: false, ..self.clone() }
+    }
+
     /// RADAR slots for other UAVs after resolving the default.
     pub fn resolved_radar_slots(&self) -> usize {
         self.radar_slots.unwrap_or(self.num_agents.saturating_sub(1))
@@ -269,6 +279,7 @@ mod tests {
             let text = serde_json::to_string(&on).unwrap();
             assert!(text.contains(&alloc::format!("\"{name}\":true")), "{text}");
             assert_eq!(EnvConfig::from_json(&text).unwrap(), on);
+            assert_eq!(on.paper_rules(), EnvConfig::default());
         }
     }
 

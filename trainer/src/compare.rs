@@ -368,7 +368,9 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
             for r in group(l) {
                 let path = r.dir.join("policy.safetensors");
                 let policy = LoadedPolicy::Neural(path.display().to_string(), Box::new(crate::io::read_policy(&path)?));
-                let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..r.config.env.clone() };
+                // The paper's rules; the file turns its own observation
+                // levers back on.
+                let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..r.config.env.paper_rules() };
                 let env = policy.adapt(env)?;
                 let rep = evaluate(&env, &policy, ActMode::Greedy, opts.eval_episodes, opts.eval_seed, opts.quiet)?;
                 let path = out.join("eval").join(format!("{}.json", r.name()));
@@ -380,7 +382,7 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
             by_label.push((l.clone(), episodes, reports));
         }
         if opts.references {
-            let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..runs[0].config.env.clone() };
+            let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..runs[0].config.env.paper_rules() };
             for (name, p) in [("random", LoadedPolicy::Random), ("heuristic", LoadedPolicy::Heuristic)] {
                 let rep = evaluate(&env, &p, ActMode::Greedy, opts.eval_episodes, opts.eval_seed, opts.quiet)?;
                 let path = out.join("eval").join(format!("{name}.json"));

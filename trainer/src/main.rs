@@ -479,7 +479,9 @@ struct ImitateArgs {
 /// seeds 0..episodes) beside the planner and random play on the same
 /// episodes, stored in the policy file and printed with how to watch it.
 fn final_eval(policy: &std::path::Path, env: fmaac_core::EnvConfig, episodes: usize, quiet: bool) -> Result<()> {
-    let base = fmaac_core::EnvConfig { episode_len: 3000, ..env };
+    // The paper's rules for all three: a file trained with an observation
+    // lever turns it back on for its own actors only.
+    let base = fmaac_core::EnvConfig { episode_len: 3000, ..env.paper_rules() };
     let mut reports = Vec::new();
     for spec in [eval::PolicySpec::File(policy.to_path_buf()), eval::PolicySpec::Heuristic, eval::PolicySpec::Random] {
         let loaded = spec.load()?;
