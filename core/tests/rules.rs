@@ -36,6 +36,18 @@ fn step(env: &mut Env, actions: &[Action]) -> (Vec<f32>, Vec<Event>) {
     (s.rewards.to_vec(), s.events.to_vec())
 }
 
+/// The horizontal action that flies most directly from `from` toward `to`.
+fn heading(from: Vec3, to: Vec3) -> Action {
+    let d = to - from;
+    if d.x.abs() > d.z.abs() {
+        if d.x > 0.0 { Action::Right } else { Action::Left }
+    } else if d.z > 0.0 {
+        Action::Forward
+    } else {
+        Action::Backward
+    }
+}
+
 /// Parks UAV `u` high above a far corner so it takes part in nothing.
 fn park(env: &mut Env, u: usize) {
     place(env, u, Vec3::new(-6.0 + u as f32, 9.0, -6.0));
@@ -464,14 +476,7 @@ fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
 
         // One step toward the destination, from rest 2 m above the cube.
         place(&mut env, 0, cube + Vec3::new(0.0, 2.0, 0.0));
-        let toward = dest - cube;
-        let action = if toward.x.abs() > toward.z.abs() {
-            if toward.x > 0.0 { Action::Right } else { Action::Left }
-        } else if toward.z > 0.0 {
-            Action::Forward
-        } else {
-            Action::Backward
-        };
+        let action = heading(cube, dest);
         let p0 = env.world().uavs[0].position;
         let (r, ev) = step(&mut env, &[action, H]);
         assert!(ev.is_empty(), "{ev:?}");
@@ -554,14 +559,7 @@ fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
 
         // One step of UAV 1 toward the big cube pays the approach with the
         // call, and the retreat from the small cube without it.
-        let toward = cube - one;
-        let action = if toward.x.abs() > toward.z.abs() {
-            if toward.x > 0.0 { Action::Right } else { Action::Left }
-        } else if toward.z > 0.0 {
-            Action::Forward
-        } else {
-            Action::Backward
-        };
+        let action = heading(one, cube);
         let (r, ev) = step(&mut env, &[H, action, H]);
         assert!(ev.is_empty(), "{ev:?}");
         let p1 = env.world().uavs[1].position;

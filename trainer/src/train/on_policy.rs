@@ -7,8 +7,6 @@
 //! where every random stream restarts from the seed and the episode
 //! counter, so a resumed run continues exactly.
 
-use std::fs;
-use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
@@ -18,7 +16,7 @@ use fmaac_core::{EnvRng, ObsLayout};
 use super::checkpoint::{Checkpoint, Progress};
 use super::config::{Hyper, TrainConfig};
 use super::rollout::{derive_seed, stream};
-use super::run::{CHECKPOINT, METRICS, POLICY, RunOptions, RunSummary, mean, policy_file, progress_bar, record};
+use super::run::{METRICS, RunOptions, RunSummary, Session, record};
 use crate::learner::UpdateStats;
 use crate::ppo::Ppo;
 use crate::ppo::rollout::{OnPolicyRollouts, Segment};
@@ -44,17 +42,7 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
         let first = file.actors.first().with_context(|| format!("{} holds no actor", path.display()))?;
         ppo.load_actor(first).with_context(|| format!("cannot start this run from the actor of {}", path.display()))?;
     }
-    let mut log = fs::OpenOptions::new()
-        .append(true)
-        .create(true)
-        .open(dir.join(METRICS))
-        .with_context(|| format!("cannot open {}", dir.join(METRICS).display()))?;
-    let bar = progress_bar(dir, &cfg, opts, progress.episodes);
-    let session = Instant::now();
-    let (base_wall, base_steps) = (progress.wall_seconds, progress.env_steps);
-    let mut recent: std::collections::VecDeque<f64> = Default::default();
-    let mut last_checkpoint = progress.episodes / cfg.checkpoint_every;
-    let mut rollout_seconds = 0.0;
+    let mut session = Session::start(dir, &cfg, opts, &progress)?;
     let mut segment = Segment::default();
     let mut rollouts: Option<OnPolicyRollouts> = None;
     while progress.episodes < cfg.episodes {
@@ -71,7 +59,7 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
         loop {
             let started = Instant::now();
             progress.env_steps += r.collect(hyper.rollout_len, &mut segment)?;
-            rollout_seconds += started.elapsed().as_secs_f64();
+            session.rollout_seconds += started.elapsed().as_secs_f64();
             if segment.steps == 0 {
                 break;
             }
@@ -79,47 +67,14 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
             progress.updates += ppo.steps_per_update(segment.states());
             r.set_actor(ppo.export_actor()?);
         }
-        progress.wall_seconds = base_wall + session.elapsed().as_secs_f64();
-        let mut lines = String::new();
-        for (j, env) in r.envs().enumerate() {
-            let rec = record(env, progress.episodes + j as u64 + 1, &progress, &stats);
-            recent.push_back(rec.mean_episode_reward);
-            if recent.len() > 20 {
-                recent.pop_front();
-            }
-            lines.push_str(&serde_json::to_string(&rec)?);
-            lines.push('\n');
-        }
-        log.write_all(lines.as_bytes()).and_then(|_| log.flush()).context("cannot append to metrics.jsonl")?;
-        progress.episodes += k as u64;
-
-        let rate = (progress.env_steps - base_steps) as f64 / session.elapsed().as_secs_f64().max(1e-9);
-        let recent_mean = mean(recent.iter().copied()).unwrap_or(0.0);
-        bar.set_position(progress.episodes);
-        bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
-        if progress.episodes / cfg.checkpoint_every > last_checkpoint || progress.episodes >= cfg.episodes {
-            last_checkpoint = progress.episodes / cfg.checkpoint_every;
-            let ckpt = Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner: ppo.state()? };
-            ckpt.save(&dir.join(CHECKPOINT))?;
-            crate::io::write_policy(
-                &dir.join(POLICY),
-                &policy_file(&cfg, vec![ppo.export_actor()?], progress.episodes)?,
-            )?;
-        }
+        session.clock(&mut progress);
+        let records: Vec<_> = r
+            .envs()
+            .enumerate()
+            .map(|(j, env)| record(env, progress.episodes + j as u64 + 1, &progress, &stats))
+            .collect();
+        session.end_batch(&mut progress, &records, || Ok((ppo.state()?, vec![ppo.export_actor()?])))?;
     }
-    bar.finish_and_clear();
-    if ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes) && !dir.join(POLICY).exists() {
-        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, vec![ppo.export_actor()?], progress.episodes)?)?;
-    }
-    let session_steps = progress.env_steps - base_steps;
-    Ok(RunSummary {
-        episodes: progress.episodes,
-        env_steps: progress.env_steps,
-        updates: progress.updates,
-        wall_seconds: progress.wall_seconds,
-        env_steps_per_sec: session_steps as f64 / session.elapsed().as_secs_f64().max(1e-9),
-        rollout_seconds,
-        recent_mean_reward: mean(recent.iter().copied()).unwrap_or(0.0),
-        policy: dir.join(POLICY),
-    })
+    let done = ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes);
+    session.finish(&progress, done, || Ok(vec![ppo.export_actor()?]))
 }

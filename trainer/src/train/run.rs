@@ -300,6 +300,119 @@ pub(super) fn record(env: &fmaac_core::Env, episode: u64, progress: &Progress, s
     }
 }
 
+/// What both training loops keep once a run is open: the metrics log, the
+/// bar, the recent rewards, the checkpoint schedule and this session's
+/// clock.
+pub(super) struct Session<'a> {
+    dir: &'a Path,
+    cfg: &'a TrainConfig,
+    log: fs::File,
+    bar: ProgressBar,
+    recent: VecDeque<f64>,
+    last_checkpoint: u64,
+    started: Instant,
+    base_wall: f64,
+    base_steps: u64,
+    /// Seconds spent in rollouts so far.
+    pub rollout_seconds: f64,
+}
+
+impl<'a> Session<'a> {
+    /// Opens the metrics log for appending and starts the bar and the clock
+    /// at `progress`.
+    pub fn start(dir: &'a Path, cfg: &'a TrainConfig, opts: &RunOptions, progress: &Progress) -> Result<Self> {
+        let log = fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .open(dir.join(METRICS))
+            .with_context(|| format!("cannot open {}", dir.join(METRICS).display()))?;
+        Ok(Self {
+            dir,
+            cfg,
+            log,
+            bar: progress_bar(dir, cfg, opts, progress.episodes),
+            recent: VecDeque::new(),
+            last_checkpoint: progress.episodes / cfg.checkpoint_every,
+            started: Instant::now(),
+            base_wall: progress.wall_seconds,
+            base_steps: progress.env_steps,
+            rollout_seconds: 0.0,
+        })
+    }
+
+    /// Brings `progress`'s wall time up to now.
+    pub fn clock(&self, progress: &mut Progress) {
+        progress.wall_seconds = self.base_wall + self.started.elapsed().as_secs_f64();
+    }
+
+    /// Ends a batch of episodes: appends their records (unguided ones join
+    /// the recent mean), counts them, moves the bar and, when due,
+    /// checkpoints `state` and rewrites the policy file with `actors`.
+    pub fn end_batch(
+        &mut self,
+        progress: &mut Progress,
+        records: &[EpisodeRecord],
+        snapshot: impl FnOnce() -> Result<(crate::learner::LearnerState, Vec<fmaac_core::nn::Actor>)>,
+    ) -> Result<()> {
+        let mut lines = String::new();
+        for rec in records {
+            if !rec.guided {
+                self.recent.push_back(rec.mean_episode_reward);
+                if self.recent.len() > 20 {
+                    self.recent.pop_front();
+                }
+            }
+            lines.push_str(&serde_json::to_string(rec)?);
+            lines.push('\n');
+        }
+        self.log
+            .write_all(lines.as_bytes())
+            .and_then(|_| self.log.flush())
+            .context("cannot append to metrics.jsonl")?;
+        progress.episodes += records.len() as u64;
+
+        let rate = (progress.env_steps - self.base_steps) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        let recent_mean = mean(self.recent.iter().copied()).unwrap_or(0.0);
+        self.bar.set_position(progress.episodes);
+        self.bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
+        let cfg = self.cfg;
+        if progress.episodes / cfg.checkpoint_every > self.last_checkpoint || progress.episodes >= cfg.episodes {
+            self.last_checkpoint = progress.episodes / cfg.checkpoint_every;
+            let (learner, actors) = snapshot()?;
+            let ckpt = Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner };
+            ckpt.save(&self.dir.join(CHECKPOINT))?;
+            crate::io::write_policy(&self.dir.join(POLICY), &policy_file(cfg, actors, progress.episodes)?)?;
+        }
+        Ok(())
+    }
+
+    /// Closes the bar; a resumed run that had already finished (`done`)
+    /// and lost its policy file gets it back from `actors`.
+    pub fn finish(
+        self,
+        progress: &Progress,
+        done: bool,
+        actors: impl FnOnce() -> Result<Vec<fmaac_core::nn::Actor>>,
+    ) -> Result<RunSummary> {
+        self.bar.finish_and_clear();
+        let policy = self.dir.join(POLICY);
+        if done && !policy.exists() {
+            crate::io::write_policy(&policy, &policy_file(self.cfg, actors()?, progress.episodes)?)?;
+        }
+        let session_steps = progress.env_steps - self.base_steps;
+        Ok(RunSummary {
+            episodes: progress.episodes,
+            env_steps: progress.env_steps,
+            updates: progress.updates,
+            wall_seconds: progress.wall_seconds,
+            env_steps_per_sec: session_steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9),
+            rollout_seconds: self.rollout_seconds,
+            recent_mean_reward: mean(self.recent.iter().copied()).unwrap_or(0.0),
+            policy,
+        })
+    }
+}
+
 /// Trains (or resumes) the run in `dir` to its episode budget.
 ///
 /// `fresh` is the config of a new run; with `opts.resume` the folder's own
@@ -331,20 +444,8 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
     }
     let mut buffer = ReplayBuffer::new(n, layout.len(), cfg.buffer);
     let mut rollouts = Rollouts::new(&cfg.rollout_env(), cfg.envs, learner.export_actors()?, cfg.protocol())?;
-    let mut log = fs::OpenOptions::new()
-        .append(true)
-        .create(true)
-        .open(dir.join(METRICS))
-        .with_context(|| format!("cannot open {}", dir.join(METRICS).display()))?;
-
-    let bar = progress_bar(dir, &cfg, opts, progress.episodes);
-
-    let session = Instant::now();
-    let (base_wall, base_steps) = (progress.wall_seconds, progress.env_steps);
-    let mut recent: VecDeque<f64> = VecDeque::new();
+    let mut session = Session::start(dir, &cfg, opts, &progress)?;
     let mut batch = Batch::default();
-    let mut last_checkpoint = progress.episodes / cfg.checkpoint_every;
-    let mut rollout_seconds = 0.0;
     while progress.episodes < cfg.episodes {
         let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
         if rollouts.len() != k {
@@ -357,7 +458,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         loop {
             let started = Instant::now();
             let (done, steps) = rollouts.step(&mut buffer)?;
-            rollout_seconds += started.elapsed().as_secs_f64();
+            session.rollout_seconds += started.elapsed().as_secs_f64();
             let before = progress.env_steps;
             progress.env_steps += steps;
             // A cycle every `steps_per_update` decisions over all
@@ -376,61 +477,25 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
                 break;
             }
         }
-        progress.wall_seconds = base_wall + session.elapsed().as_secs_f64();
+        session.clock(&mut progress);
         let (reward_mean, reward_std) = if buffer.is_empty() {
             (None, None)
         } else {
             let s: Vec<(f64, f64)> = (0..n).map(|a| buffer.reward_stats(a)).collect();
             (mean(s.iter().map(|x| x.0)), mean(s.iter().map(|x| x.1)))
         };
-        let mut lines = String::new();
-        for (j, (env, guided)) in rollouts.envs().enumerate() {
-            let rec = EpisodeRecord {
+        let records: Vec<EpisodeRecord> = rollouts
+            .envs()
+            .enumerate()
+            .map(|(j, (env, guided))| EpisodeRecord {
                 guided,
                 reward_mean,
                 reward_std,
                 ..record(env, progress.episodes + j as u64 + 1, &progress, &stats)
-            };
-            if !guided {
-                recent.push_back(rec.mean_episode_reward);
-                if recent.len() > 20 {
-                    recent.pop_front();
-                }
-            }
-            lines.push_str(&serde_json::to_string(&rec)?);
-            lines.push('\n');
-        }
-        log.write_all(lines.as_bytes()).and_then(|_| log.flush()).context("cannot append to metrics.jsonl")?;
-        progress.episodes += k as u64;
-
-        let rate = (progress.env_steps - base_steps) as f64 / session.elapsed().as_secs_f64().max(1e-9);
-        let recent_mean = mean(recent.iter().copied()).unwrap_or(0.0);
-        bar.set_position(progress.episodes);
-        bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
-        if progress.episodes / cfg.checkpoint_every > last_checkpoint || progress.episodes >= cfg.episodes {
-            last_checkpoint = progress.episodes / cfg.checkpoint_every;
-            let ckpt =
-                Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner: learner.state()? };
-            ckpt.save(&dir.join(CHECKPOINT))?;
-            crate::io::write_policy(
-                &dir.join(POLICY),
-                &policy_file(&cfg, learner.export_actors()?, progress.episodes)?,
-            )?;
-        }
+            })
+            .collect();
+        session.end_batch(&mut progress, &records, || Ok((learner.state()?, learner.export_actors()?)))?;
     }
-    bar.finish_and_clear();
-    if ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes) && !dir.join(POLICY).exists() {
-        crate::io::write_policy(&dir.join(POLICY), &policy_file(&cfg, learner.export_actors()?, progress.episodes)?)?;
-    }
-    let session_steps = progress.env_steps - base_steps;
-    Ok(RunSummary {
-        episodes: progress.episodes,
-        env_steps: progress.env_steps,
-        updates: progress.updates,
-        wall_seconds: progress.wall_seconds,
-        env_steps_per_sec: session_steps as f64 / session.elapsed().as_secs_f64().max(1e-9),
-        rollout_seconds,
-        recent_mean_reward: mean(recent.iter().copied()).unwrap_or(0.0),
-        policy: dir.join(POLICY),
-    })
+    let done = ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes);
+    session.finish(&progress, done, || learner.export_actors())
 }
