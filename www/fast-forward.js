@@ -1,11 +1,24 @@
 // Fast-forward: whole episodes in a Web Worker (worker.js) running the same
-// wasm, so the page keeps its frame rate; a progress bar, a cancel button,
+// wasm, so the page keeps its frame rate (one worker, warmed at start-up); a progress bar, a cancel button,
 // and per-episode bars of Score, big cargo and collisions for each pane.
 
 import { check } from './knobs.js';
 
 const $ = (id) => document.getElementById(id);
+// One worker, started ahead of the first run (warmFastForward) and kept,
+// so a run does not wait for a new thread to fetch and compile the wasm.
 let worker = null;
+let running = false;
+
+function ensureWorker() {
+  worker ??= new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  return worker;
+}
+
+// Starts the worker (and its wasm) while the page is idle.
+export function warmFastForward() {
+  ensureWorker();
+}
 
 // Per-episode results of a fast-forward: three rows of bars (Score, big
 // cargo, collisions), each scaled to its own largest value, one bar per
@@ -46,29 +59,37 @@ export function startFastForward({ config, seed, sample, k, panes }) {
     $('ff-summary').textContent = episodes.error;
     return [];
   }
-  worker?.terminate();
-  worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  // A run still going is dropped with its worker; otherwise the warm one serves.
+  if (running) {
+    worker?.terminate();
+    worker = null;
+  }
+  const w = ensureWorker();
+  running = true;
   const results = panes.map((p) => ({ label: p.label, episodes: [] }));
   $('ff-run').disabled = true;
   $('ff-cancel').disabled = false;
   $('ff-progress').value = 0;
   $('ff-summary').textContent = `running ${episodes.value} episodes of ${config.episode_len} steps...`;
   drawEpisodes(results, episodes.value);
-  const finish = (text) => {
+  const finish = (text, broken = false) => {
     $('ff-run').disabled = false;
     $('ff-cancel').disabled = true;
     $('ff-summary').textContent = text;
-    worker?.terminate();
-    worker = null;
+    running = false;
+    if (broken) {
+      w.terminate();
+      if (worker === w) worker = null;
+    }
     document.body.dataset.fastForward = 'done';
   };
-  worker.onmessage = ({ data }) => {
+  w.onmessage = ({ data }) => {
     if (data.progress) $('ff-progress').value = data.progress.steps / data.progress.total;
     if (data.episode) {
       results[data.episode.pane].episodes.push(data.episode);
       drawEpisodes(results, episodes.value);
     }
-    if (data.error) finish(`fast-forward failed: ${data.error}`);
+    if (data.error) finish(`fast-forward failed: ${data.error}`, true);
     if (data.done) {
       const line = ({ label, episodes: eps }) => {
         const n = eps.length;
@@ -79,14 +100,14 @@ export function startFastForward({ config, seed, sample, k, panes }) {
       finish(`${data.done.cancelled ? 'cancelled' : 'done'}. ${results.map(line).join('; ')}`);
     }
   };
-  worker.onerror = (e) => finish(`fast-forward failed: ${e.message}`);
+  w.onerror = (e) => finish(`fast-forward failed: ${e.message}`, true);
   document.body.dataset.fastForward = 'running';
-  worker.postMessage({ run: { config, seed, episodes: episodes.value, sample, k,
+  w.postMessage({ run: { config, seed, episodes: episodes.value, sample, k,
     panes: panes.map((p) => ({ policy: p.policy, bytes: p.policy === 'file' ? p.bytes : undefined })) } });
   return results;
 }
 
 // Asks the running fast-forward to stop after its current chunk of steps.
 export function cancelFastForward() {
-  worker?.postMessage({ cancel: true });
+  if (running) worker?.postMessage({ cancel: true });
 }

@@ -6,7 +6,7 @@
 import init, { Playground } from './pkg/fmaac_web.js';
 import * as THREE from 'three';
 import { BUILT_IN, WORLD, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
-import { cancelFastForward, startFastForward } from './fast-forward.js';
+import { cancelFastForward, startFastForward, warmFastForward } from './fast-forward.js';
 import { copyFrame, makeScene } from './scene.js';
 import { KEYS, showEvents, showProbs, showSenses } from './uav-panel.js';
 
@@ -401,6 +401,8 @@ async function main() {
   };
   $('ff-run').addEventListener('click', fastForward);
   $('ff-cancel').addEventListener('click', cancelFastForward);
+  // The worker compiles its wasm while the page is idle, not when asked.
+  (window.requestIdleCallback ?? ((f) => setTimeout(f, 500)))(warmFastForward);
 
   // Selecting a UAV watches its events; the controls go with the selection.
   const select = (i) => {

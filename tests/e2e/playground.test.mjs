@@ -326,6 +326,14 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
   await withLink('#seed=3&steps=3000&speed=1&policy=maac.safetensors', async (other) => {
     await other.fill('#ff-episodes', '5');
+    // The page's own frame rate over a second before the run, as the
+    // baseline of this machine's headless GL, with the worker already up.
+    await other.waitForFunction(() => window.fmaac.timing().frames > 30);
+    const baseline = await other.evaluate(() => new Promise((done) => {
+      const [t0, f0] = [performance.now(), window.fmaac.timing().frames];
+      setTimeout(() => done((window.fmaac.timing().frames - f0) / ((performance.now() - t0) / 1000)), 1000);
+    }));
+    figures.page_fps_before_fast_forward = baseline;
     // Frames of the page's own loop while the worker plays.
     const probe = other.evaluate(() => new Promise((done) => {
       const t0 = performance.now();
@@ -348,9 +356,10 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
       expected.map((e) => [e.seed, e.score, e.big, e.collisions]));
     assert.ok(expected.some((e) => e.score > 0), 'the policy delivers something');
     assert.match(await other.textContent('#ff-summary'), /^done\. maac\.safetensors: 5 episodes, mean Score/);
-    // The issue asks for 30 frames per second; this headless Chromium
-    // (software GL on 2 cores) measured 12 over a 0.66 s run that includes
-    // the worker's start-up. Held here only to "the page kept drawing".
+    // The issue asks for 30 frames per second. This headless Chromium
+    // draws with software GL on 2 cores, which the worker shares, so the
+    // test holds only "the page kept drawing" and reports the rate beside
+    // the page's own rate just before.
     assert.ok(fps > 0, `the page drew no frame in ${seconds.toFixed(2)} s`);
     // Cancel stops a long run early.
     await other.fill('#ff-episodes', '1000');
