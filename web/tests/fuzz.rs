@@ -10,7 +10,7 @@ use fmaac_web::{Playground, scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-const NAMES: [&str; 12] = [
+const NAMES: [&str; 13] = [
     "num_agents",
     "map_size",
     "num_buildings",
@@ -22,6 +22,7 @@ const NAMES: [&str; 12] = [
     "arena_margin",
     "motor_cutoff",
     "lone_holder_waits",
+    "partner_call",
     "speed",
 ];
 
