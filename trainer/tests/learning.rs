@@ -75,6 +75,12 @@ fn small(algo: Algo, seed: u64) -> TrainConfig {
 /// same 40 episodes; `beat_constants` also asks it to beat the best
 /// constant action's mean (by 2) and median.
 fn learns(algo: Algo, seed: u64, beat_constants: bool) {
+    // One training at a time in this process: four side by side on two
+    // cores interleave whatever per-process state burn keeps, and a
+    // clean-clone CI run with all four at once trained F-MAAC seed 2 below
+    // random play (-3.24).
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let cfg = small(algo, seed);
     let dir = std::env::temp_dir().join(format!("fmaac-learning-{}-{}-s{seed}", algo.name(), std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
