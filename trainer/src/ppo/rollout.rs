@@ -202,15 +202,7 @@ fn decide(
             *a = fmaac_core::policy::choose(row, ActMode::Sample, &mut s.rng)
                 .ok_or(fmaac_core::ActError::NotANumber { uav: u, actor: Some(0) })?;
         }
-        let sum = &mut c.rewards[j * n..(j + 1) * n];
-        let mut held = 0;
-        while held < protocol.decision_period.max(1) && !s.env.is_done() {
-            s.env.step(acts)?;
-            protocol.pay(&s.env, sum);
-            held += 1;
-        }
-        protocol.mix(sum);
-        physics += held as u64;
+        physics += protocol.hold(&mut s.env, acts, &mut c.rewards[j * n..(j + 1) * n])? as u64;
     }
     Ok(physics)
 }

@@ -53,7 +53,6 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
         };
         r.reset(cfg.seed, progress.episodes);
         r.set_protocol(cfg.protocol_at(progress.episodes));
-        r.set_actor(ppo.export_actor()?);
         let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {

@@ -90,6 +90,20 @@ impl Protocol {
         }
     }
 
+    /// Steps `env` with `actions` for one decision (the decision period,
+    /// fewer at the episode's end), paying each step into `sum` and mixing
+    /// the sum with the team's mean; returns the physics steps taken.
+    pub fn hold(&self, env: &mut Env, actions: &[Action], sum: &mut [f32]) -> Result<u32> {
+        let mut steps = 0;
+        while steps < self.decision_period.max(1) && !env.is_done() {
+            env.step(actions)?;
+            self.pay(env, sum);
+            steps += 1;
+        }
+        self.mix(sum);
+        Ok(steps)
+    }
+
     /// Each UAV's reward mixed with the team's mean, in place.
     pub fn mix(&self, rewards: &mut [f32]) {
         if self.team_reward == 0.0 || rewards.is_empty() {
@@ -154,13 +168,7 @@ impl Slot {
         d.actions.extend(self.actions.iter().map(|&a| a as u8));
         d.rewards.clear();
         d.rewards.resize(self.actions.len(), 0.0);
-        let mut steps = 0;
-        while steps < p.decision_period.max(1) && !self.env.is_done() {
-            self.env.step(&self.actions)?;
-            p.pay(&self.env, &mut d.rewards);
-            steps += 1;
-        }
-        p.mix(&mut d.rewards);
+        let steps = p.hold(&mut self.env, &self.actions, &mut d.rewards)?;
         self.window.push_back(d);
         // Time limits are not terminal states: a transition cut short by
         // the episode's end bootstraps from its last observation, with the
