@@ -79,6 +79,18 @@ pub struct EnvConfig {
     /// Left out of the JSON when off.
     #[serde(skip_serializing_if = "is_false")]
     pub partner_call: bool,
+    /// **Deviation**, off by default (a training lever): each cube that
+    /// wants a UAV (waiting to be picked up, or held alone and waiting for
+    /// a partner) draws one free UAV by the driving reward, matched
+    /// greedily nearest pair first as the scripted planner assigns its
+    /// fetches; the free UAVs left over have no driving target. The RADAR's
+    /// destination slot shows each UAV its target (zeros for a free UAV
+    /// with none), so a UAV reads whether it is the one to go. The paper's
+    /// rule pulls every free UAV to the nearest cube, so all five crowd the
+    /// one small cube and collide on it. It changes what the actors read,
+    /// like `partner_call`, and overrides it. Left out of the JSON when off.
+    #[serde(skip_serializing_if = "is_false")]
+    pub assigned_targets: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -100,6 +112,7 @@ impl Default for EnvConfig {
             motor_cutoff: false,
             lone_holder_waits: false,
             partner_call: false,
+            assigned_targets: false,
         }
     }
 }
@@ -248,13 +261,13 @@ impl EnvConfig {
     }
 
     /// The same scene under the paper's rules: without the training
-    /// levers (`lone_holder_waits`, `partner_call`). Evaluations score every
-    /// policy on it, so the planner and random play read the paper's
+    /// levers (`lone_holder_waits`, `partner_call`, `assigned_targets`).
+    /// Evaluations score every policy on it, so the planner and random play read the paper's
     /// observations; a policy file trained with a lever that changes what
     /// its actors read turns it back on for them
     /// ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
     pub fn paper_rules(&self) -> Self {
-        Self { lone_holder_waits: false, partner_call: false, ..self.clone() }
+        Self { lone_holder_waits: false, partner_call: false, assigned_targets: false, ..self.clone() }
     }
 
     /// RADAR slots for other UAVs after resolving the default.
@@ -270,11 +283,14 @@ mod tests {
     #[test]
     fn the_training_levers_are_written_only_when_on() {
         let off = serde_json::to_string(&EnvConfig::default()).unwrap();
-        assert!(!off.contains("lone_holder_waits") && !off.contains("partner_call"), "{off}");
+        for name in ["lone_holder_waits", "partner_call", "assigned_targets"] {
+            assert!(!off.contains(name), "{off}");
+        }
         assert_eq!(EnvConfig::from_json(&off).unwrap(), EnvConfig::default());
         for (on, name) in [
             (EnvConfig { lone_holder_waits: true, ..EnvConfig::default() }, "lone_holder_waits"),
             (EnvConfig { partner_call: true, ..EnvConfig::default() }, "partner_call"),
+            (EnvConfig { assigned_targets: true, ..EnvConfig::default() }, "assigned_targets"),
         ] {
             let text = serde_json::to_string(&on).unwrap();
             assert!(text.contains(&alloc::format!("\"{name}\":true")), "{text}");

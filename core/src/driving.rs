@@ -5,12 +5,14 @@
 //! the distance is measured after this step's move, so the reward pays for
 //! this step's motion; and when the target changes (pick-up, delivery, drop,
 //! another cargo becoming nearer) the step pays nothing and `d_prev`
-//! restarts, so no spurious jump is paid. Two training levers, both off by
+//! restarts, so no spurious jump is paid. Three training levers, all off by
 //! default, change the targets ([`Rule`]): with
 //! [`EnvConfig::lone_holder_waits`] a big cube's lone first holder is drawn
 //! to the cube, not its destination, until a partner joins; with
 //! [`EnvConfig::partner_call`] the free UAV nearest to such a cube is drawn
-//! to it, whatever cargo is nearer.
+//! to it, whatever cargo is nearer; with [`EnvConfig::assigned_targets`]
+//! each cube that wants a UAV draws one free UAV, matched greedily nearest
+//! pair first, and the free UAVs left over have no target.
 
 use alloc::vec::Vec;
 
@@ -27,22 +29,44 @@ pub struct Rule {
     pub lone_holder_waits: bool,
     /// [`EnvConfig::partner_call`].
     pub partner_call: bool,
+    /// [`EnvConfig::assigned_targets`].
+    pub assigned: bool,
 }
 
 impl Rule {
     /// The rule a config asks for.
     pub fn for_config(cfg: &EnvConfig) -> Self {
-        Self { lone_holder_waits: cfg.lone_holder_waits, partner_call: cfg.partner_call }
+        Self {
+            lone_holder_waits: cfg.lone_holder_waits,
+            partner_call: cfg.partner_call,
+            assigned: cfg.assigned_targets,
+        }
+    }
+
+    /// The rule the RADAR's destination slot shows, for a config with a
+    /// lever that changes that slot (the call or the assignment); `None`
+    /// under the paper's RADAR.
+    pub fn shown(cfg: &EnvConfig) -> Option<Self> {
+        (cfg.partner_call || cfg.assigned_targets).then(|| Self::for_config(cfg))
+    }
+
+    /// Whether the destination slot shows a target of this role: every
+    /// role but a plain pick-up under the call, every role under the
+    /// assignment (where a free UAV's target says that it is the one to go).
+    pub fn shows(&self, role: Role) -> bool {
+        self.assigned || role != Role::PickUp
     }
 }
 
 /// Why a UAV flies to its target.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
-    /// Holding nothing: the nearest cargo it can take hold of.
+    /// Holding nothing: the nearest cargo it can take hold of (or, with
+    /// [`EnvConfig::assigned_targets`], the waiting cube it is matched to).
     PickUp,
-    /// Holding nothing, called ([`EnvConfig::partner_call`]): a lone
-    /// holder's big cube, to join it.
+    /// Holding nothing, called ([`EnvConfig::partner_call`]) or matched
+    /// ([`EnvConfig::assigned_targets`]): a lone holder's big cube, to join
+    /// it.
     Join,
     /// A lone big holder that waits by its cube
     /// ([`EnvConfig::lone_holder_waits`]).
@@ -73,6 +97,9 @@ fn target_of(world: &World, u: usize, rule: Rule) -> Option<(TargetKey, Vec3)> {
             return Some((TargetKey { cargo: c.id, role: Role::Wait }, c.position));
         }
         return Some((TargetKey { cargo: c.id, role: Role::Deliver }, c.destination));
+    }
+    if rule.assigned {
+        return assigned_cube(world, u);
     }
     if rule.partner_call
         && let Some(call) = called_cube(world, u)
@@ -113,6 +140,55 @@ fn called_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
         }
     }
     best.map(|(_, k, p)| (k, p))
+}
+
+/// The cube free UAV `u` is matched to under
+/// [`EnvConfig::assigned_targets`], if any.
+///
+/// Every cube that wants a UAV (a waiting one, to pick up; a lone-held big
+/// one, to join) takes one free UAV, nearest pair first (the lower UAV
+/// index, then the earlier cube, on a tie), as the scripted planner assigns
+/// fetches; every UAV computes the same matching. The greedy matching stops
+/// at `u`'s pair, so it costs a few rounds of (free UAVs x cubes) distances
+/// and allocates nothing.
+fn assigned_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
+    let wants = |c: &crate::world::Cargo| match c.carrier {
+        Carrier::Waiting => Some(Role::PickUp),
+        Carrier::One(_) if c.kind == CargoKind::Big => Some(Role::Join),
+        _ => None,
+    };
+    // UAVs and cubes already matched. A UAV index is below MAX_AGENTS (64),
+    // and each round takes one cube, so at most 64 cubes are ever taken.
+    let mut uav_taken: u64 = 0;
+    let mut cargo_taken = [usize::MAX; crate::config::MAX_AGENTS];
+    let mut rounds = 0;
+    loop {
+        let taken = &cargo_taken[..rounds];
+        let mut best: Option<(Real, usize, usize, Role)> = None;
+        for (j, o) in world.uavs.iter().enumerate() {
+            if o.holding.is_some() || uav_taken & (1 << j) != 0 {
+                continue;
+            }
+            for (i, c) in world.cargo.iter().enumerate() {
+                let Some(role) = wants(c) else { continue };
+                if taken.contains(&i) {
+                    continue;
+                }
+                let d = distance(o.position, c.position);
+                if best.is_none_or(|(bd, ..)| d < bd) {
+                    best = Some((d, j, i, role));
+                }
+            }
+        }
+        let (_, j, i, role) = best?;
+        if j == u {
+            let c = &world.cargo[i];
+            return Some((TargetKey { cargo: c.id, role }, c.position));
+        }
+        uav_taken |= 1 << j;
+        cargo_taken[rounds] = i;
+        rounds += 1;
+    }
 }
 
 /// Per-UAV memory of the previous target and distance.

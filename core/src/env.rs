@@ -214,7 +214,7 @@ impl Env {
 
     fn observe(&mut self) {
         let len = self.layout.len();
-        let call = self.cfg.partner_call.then(|| Rule::for_config(&self.cfg));
+        let call = Rule::shown(&self.cfg);
         for (u, out) in self.observations.chunks_exact_mut(len).enumerate() {
             sensors::observe(&self.world, &self.layout, call, &self.scale, u, out, &mut self.scratch);
         }

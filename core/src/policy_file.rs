@@ -330,14 +330,22 @@ impl PolicyFile {
                 self.meta.layout.radar_slots
             )));
         }
-        // What the RADAR's destination slot shows depends on these two.
-        let shown = |c: &EnvConfig| (c.partner_call, c.partner_call && c.lone_holder_waits);
+        // What the RADAR's destination slot shows depends on these three.
+        let shown = |c: &EnvConfig| {
+            let changed = c.partner_call || c.assigned_targets;
+            (c.partner_call, c.assigned_targets, changed && c.lone_holder_waits)
+        };
         if shown(cfg) != shown(&self.meta.env) {
-            let (t, e) = (shown(&self.meta.env), shown(cfg));
+            let says = |c: &EnvConfig| {
+                format!(
+                    "partner_call {}, assigned_targets {} (lone_holder_waits {})",
+                    c.partner_call, c.assigned_targets, c.lone_holder_waits
+                )
+            };
             return Err(PolicyError::Incompatible(format!(
-                "the actors were trained with partner_call {} (lone_holder_waits {}), the environment has \
-                 partner_call {} (lone_holder_waits {}); set both as the file's env says",
-                t.0, self.meta.env.lone_holder_waits, e.0, cfg.lone_holder_waits
+                "the actors were trained with {}, the environment has {}; set them as the file's env says",
+                says(&self.meta.env),
+                says(cfg)
             )));
         }
         if cfg.obs_scaling != self.meta.obs_scaling {
@@ -350,18 +358,20 @@ impl PolicyFile {
     }
 
     /// `cfg` with the observation settings these actors need (RADAR slots,
-    /// scaling and, for a file trained with
-    /// [`EnvConfig::partner_call`], that lever and the lone-holder rule it
-    /// shows), so any number of UAVs can be driven round-robin.
+    /// scaling and, for a file trained with [`EnvConfig::partner_call`] or
+    /// [`EnvConfig::assigned_targets`], that lever and the lone-holder rule
+    /// it shows), so any number of UAVs can be driven round-robin.
     pub fn adapt_env(&self, cfg: EnvConfig) -> EnvConfig {
         let trained = &self.meta.env;
-        // Without the call the lone-holder rule only shapes rewards, so the
-        // caller's choice stands.
-        let lone_holder_waits = if trained.partner_call { trained.lone_holder_waits } else { cfg.lone_holder_waits };
+        // Without a lever that changes the RADAR the lone-holder rule only
+        // shapes rewards, so the caller's choice stands.
+        let changed = trained.partner_call || trained.assigned_targets;
+        let lone_holder_waits = if changed { trained.lone_holder_waits } else { cfg.lone_holder_waits };
         EnvConfig {
             radar_slots: Some(self.meta.layout.radar_slots),
             obs_scaling: self.meta.obs_scaling,
             partner_call: trained.partner_call,
+            assigned_targets: trained.assigned_targets,
             lone_holder_waits,
             ..cfg
         }

@@ -115,23 +115,29 @@ fn more_uavs_than_actors_reuse_them_round_robin() {
     assert_eq!(p.check_env(&p.adapt_env(cfg)), Ok(()));
 }
 
-/// `partner_call` changes what the RADAR's last slot shows, so a file
-/// trained with it plays with it (and its lone-holder rule), and one
-/// trained without it refuses an environment that has it.
+/// `partner_call` and `assigned_targets` change what the RADAR's last slot
+/// shows, so a file trained with one plays with it (and its lone-holder
+/// rule), and one trained without it refuses an environment that has it.
 #[test]
-fn a_partner_call_file_plays_with_the_call() {
-    let mut p = policy(small_fusion(), 2, 3);
+fn a_file_trained_with_a_radar_lever_plays_with_it() {
     let plain = EnvConfig { num_agents: 2, ..EnvConfig::default() };
-    let called = EnvConfig { partner_call: true, lone_holder_waits: true, ..plain.clone() };
-    assert!(matches!(p.check_env(&called), Err(PolicyError::Incompatible(m)) if m.contains("partner_call")));
-    // Without the call the lone-holder rule only shapes rewards: it stays.
-    let expect = EnvConfig { radar_slots: Some(1), lone_holder_waits: true, ..plain.clone() };
-    assert_eq!(p.adapt_env(called.clone()), expect);
-    p.meta.env = called.clone();
-    assert!(matches!(p.check_env(&plain), Err(PolicyError::Incompatible(m)) if m.contains("partner_call")));
-    let adapted = p.adapt_env(EnvConfig { num_agents: 5, ..EnvConfig::default() });
-    assert!(adapted.partner_call && adapted.lone_holder_waits);
-    assert_eq!(p.check_env(&adapted), Ok(()));
+    let levers = [
+        ("partner_call", EnvConfig { partner_call: true, lone_holder_waits: true, ..plain.clone() }),
+        ("assigned_targets", EnvConfig { assigned_targets: true, lone_holder_waits: true, ..plain.clone() }),
+    ];
+    for (name, with) in levers {
+        let mut p = policy(small_fusion(), 2, 3);
+        assert!(matches!(p.check_env(&with), Err(PolicyError::Incompatible(m)) if m.contains(name)));
+        // Without the lever the lone-holder rule only shapes rewards: it stays.
+        let expect = EnvConfig { radar_slots: Some(1), lone_holder_waits: true, ..plain.clone() };
+        assert_eq!(p.adapt_env(with.clone()), expect);
+        p.meta.env = with.clone();
+        assert!(matches!(p.check_env(&plain), Err(PolicyError::Incompatible(m)) if m.contains(name)));
+        let adapted = p.adapt_env(EnvConfig { num_agents: 5, ..EnvConfig::default() });
+        assert!(adapted.lone_holder_waits);
+        assert_eq!((adapted.partner_call, adapted.assigned_targets), (with.partner_call, with.assigned_targets));
+        assert_eq!(p.check_env(&adapted), Ok(()));
+    }
 }
 
 /// Weights that pass validation but overflow on real observations give

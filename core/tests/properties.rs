@@ -18,24 +18,27 @@ fn config() -> impl Strategy<Value = EnvConfig> {
         any::<bool>(),
         proptest::option::of(0.0f32..3.0),
         any::<bool>(),
-        (any::<bool>(), any::<bool>()),
+        (any::<bool>(), any::<bool>(), any::<bool>()),
     )
-        .prop_map(|(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff, (waits, call))| {
-            EnvConfig {
-                num_agents: agents,
-                map_size: map,
-                num_buildings: buildings.min(map * map - 3),
-                max_small: small,
-                max_big: big,
-                episode_len: len,
-                radar_slots: slots,
-                obs_scaling: if scaled { ObsScaling::Scaled } else { ObsScaling::Raw },
-                arena_margin: arena,
-                motor_cutoff: cutoff,
-                lone_holder_waits: waits,
-                partner_call: call,
-            }
-        })
+        .prop_map(
+            |(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff, (waits, call, assigned))| {
+                EnvConfig {
+                    num_agents: agents,
+                    map_size: map,
+                    num_buildings: buildings.min(map * map - 3),
+                    max_small: small,
+                    max_big: big,
+                    episode_len: len,
+                    radar_slots: slots,
+                    obs_scaling: if scaled { ObsScaling::Scaled } else { ObsScaling::Raw },
+                    arena_margin: arena,
+                    motor_cutoff: cutoff,
+                    lone_holder_waits: waits,
+                    partner_call: call,
+                    assigned_targets: assigned,
+                }
+            },
+        )
 }
 
 proptest! {

@@ -470,7 +470,7 @@ fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
         place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
         step(&mut env, &[H, H]);
         let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
-        let rule = Rule { lone_holder_waits: waits, partner_call: false };
+        let rule = Rule { lone_holder_waits: waits, ..Rule::default() };
         let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, rule).unwrap().1;
         assert_eq!(target(&env), if waits { cube } else { dest }, "waits {waits}");
 
@@ -536,7 +536,7 @@ fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
         let two = small - (cube - small) * 0.5 + Vec3::new(0.0, 3.0, 0.0);
         place(&mut env, 1, one);
         place(&mut env, 2, two);
-        let rule = Rule { lone_holder_waits: true, partner_call: call };
+        let rule = Rule { lone_holder_waits: true, partner_call: call, ..Rule::default() };
         let target = |env: &Env, u| fmaac_core::driving::target(env.world(), u, rule).unwrap();
         let expect_one = if call { (Role::Join, cube) } else { (Role::PickUp, small) };
         assert_eq!(target(&env, 1), expect_one, "call {call}");
@@ -567,6 +567,79 @@ fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
         let expect = 0.5 * (distance(one, goal) - distance(p1, goal));
         assert!((r[1] - expect).abs() < 1e-5, "call {call}: {} vs {expect}", r[1]);
         assert!(if call { r[1] > 0.0 } else { r[1] < 0.0 }, "call {call}: {}", r[1]);
+    }
+}
+
+/// `assigned_targets`: UAV 0 holds the big cube alone and waits; of the
+/// three free UAVs, UAV 1 (3 m over the small cube) is the nearest pair and
+/// takes the small cube, UAV 2 (4 m over the big cube) the nearer of the
+/// two left to the lone-held cube, and UAV 3 has no target. The RADAR's
+/// last slot shows each its target (the small cube for a plain pick-up
+/// too) and UAV 3 zeros; a step of UAV 3 toward the small cube pays
+/// nothing. Without the lever every free UAV chases the nearest cube.
+#[test]
+fn each_cube_draws_one_free_uav_when_targets_are_assigned() {
+    for assigned in [false, true] {
+        let cfg = EnvConfig {
+            num_agents: 4,
+            num_buildings: 0,
+            lone_holder_waits: true,
+            assigned_targets: assigned,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(cfg).unwrap();
+        env.reset(3);
+        let (cube, small) = (cargo_pos(&env, CargoKind::Big), cargo_pos(&env, CargoKind::Small));
+        for u in 1..4 {
+            park(&mut env, u);
+        }
+        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
+        step(&mut env, &[H, H, H, H]);
+        assert!(matches!(env.world().uavs[0].holding, Some(h) if h.kind == CargoKind::Big));
+
+        let one = small + Vec3::new(0.0, 3.0, 0.0);
+        let two = cube + Vec3::new(0.0, 4.0, 0.0);
+        let three = small - (cube - small) * 0.5 + Vec3::new(0.0, 3.0, 0.0);
+        for (u, p) in [(1, one), (2, two), (3, three)] {
+            place(&mut env, u, p);
+        }
+        // The geometry the matching is computed from, by hand.
+        assert!(distance(one, small) < distance(two, cube));
+        assert!(distance(two, cube) < distance(three, cube) && distance(two, cube) < distance(one, cube));
+        assert!(distance(three, small) < distance(three, cube) && distance(two, small) > distance(two, cube));
+
+        let rule = Rule { lone_holder_waits: true, assigned, ..Rule::default() };
+        let target = |env: &Env, u| fmaac_core::driving::target(env.world(), u, rule);
+        assert_eq!(target(&env, 0), Some((Role::Wait, cube)));
+        assert_eq!(target(&env, 1), Some((Role::PickUp, small)));
+        let role_two = if assigned { Role::Join } else { Role::PickUp };
+        assert_eq!(target(&env, 2), Some((role_two, cube)));
+        assert_eq!(target(&env, 3), if assigned { None } else { Some((Role::PickUp, small)) });
+
+        let slot = |env: &Env, u| {
+            let o = env.observation(u).unwrap();
+            o[o.len() - 4..].to_vec()
+        };
+        let shown = |p: Vec3, at: Vec3| vec![p.x, p.y, p.z, distance(at, p)];
+        if assigned {
+            assert_eq!(slot(&env, 0), shown(cube, env.world().uavs[0].position));
+            assert_eq!(slot(&env, 1), shown(small, one));
+            assert_eq!(slot(&env, 2), shown(cube, two));
+        } else {
+            let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
+            assert_eq!(slot(&env, 0), shown(dest, env.world().uavs[0].position));
+            assert_eq!(slot(&env, 1), vec![0.0; 4]);
+            assert_eq!(slot(&env, 2), vec![0.0; 4]);
+        }
+        assert_eq!(slot(&env, 3), vec![0.0; 4]);
+
+        let action = heading(three, small);
+        let (r, ev) = step(&mut env, &[H, H, H, action]);
+        assert!(ev.is_empty(), "{ev:?}");
+        let p3 = env.world().uavs[3].position;
+        let expect = if assigned { 0.0 } else { 0.5 * (distance(three, small) - distance(p3, small)) };
+        assert!((r[3] - expect).abs() < 1e-5, "assigned {assigned}: {} vs {expect}", r[3]);
+        assert!(assigned || r[3] > 0.0, "{}", r[3]);
     }
 }
 

@@ -135,9 +135,9 @@ impl Policy {
 
     /// `config` (a dict, or the defaults) with the observation settings
     /// these actors read (RADAR slots, scaling and, for a file trained with
-    /// it, `partner_call` and its `lone_holder_waits`), so an `Env`,
-    /// `parallel_env` or `VecEnv` built from it feeds them, for any number
-    /// of UAVs.
+    /// one, `partner_call` or `assigned_targets` and its
+    /// `lone_holder_waits`), so an `Env`, `parallel_env` or `VecEnv` built
+    /// from it feeds them, for any number of UAVs.
     #[pyo3(signature = (config = None, **overrides))]
     fn env_config<'py>(
         &self,

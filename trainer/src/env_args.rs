@@ -39,6 +39,13 @@ pub struct EnvArgs {
     /// see `EnvConfig::partner_call`).
     #[arg(long)]
     pub partner_call: bool,
+    /// Match each cube that wants a UAV to one free UAV, nearest pair
+    /// first: its driving reward and the RADAR's destination slot point
+    /// only that UAV at the cube, and free UAVs left over have no target (a
+    /// deviation that changes the observation; the policy file records it;
+    /// see `EnvConfig::assigned_targets`).
+    #[arg(long)]
+    pub assigned_targets: bool,
 }
 
 impl EnvArgs {
@@ -71,6 +78,9 @@ impl EnvArgs {
         }
         if self.partner_call {
             cfg.partner_call = true;
+        }
+        if self.assigned_targets {
+            cfg.assigned_targets = true;
         }
         cfg.validate().context("invalid environment config")?;
         Ok(cfg)

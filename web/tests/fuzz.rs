@@ -10,7 +10,7 @@ use fmaac_web::{Playground, scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-const NAMES: [&str; 13] = [
+const NAMES: [&str; 14] = [
     "num_agents",
     "map_size",
     "num_buildings",
@@ -23,6 +23,7 @@ const NAMES: [&str; 13] = [
     "motor_cutoff",
     "lone_holder_waits",
     "partner_call",
+    "assigned_targets",
     "speed",
 ];
 

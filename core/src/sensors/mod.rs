@@ -58,7 +58,8 @@ pub struct Scratch {
 }
 
 /// Writes the observation of UAV `u` into `out` (`layout.len()` floats);
-/// `call` is the driving rule when [`EnvConfig::partner_call`] is on.
+/// `call` is the driving rule when the config changes what the RADAR shows
+/// ([`Rule::shown`](crate::driving::Rule::shown)).
 pub fn observe(
     world: &crate::world::World,
     layout: &ObsLayout,

@@ -4,7 +4,7 @@
 use alloc::vec::Vec;
 
 use super::{Scale, cargo_one_hot};
-use crate::driving::{self, Role, Rule};
+use crate::driving::{self, Rule};
 use crate::math::{Real, Vec3, distance};
 use crate::params::RADAR_CARGO_RANGE;
 use crate::world::{CargoKind, World};
@@ -28,8 +28,8 @@ fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
 ///   zeros for a kind with none within 15 m (**deviation**: the original
 ///   compared the small distance against the big one);
 /// - holding: destination position (3) and distance (1), else zeros; with
-///   `call` ([`EnvConfig::partner_call`](crate::EnvConfig::partner_call))
-///   the driving target under that rule instead, zeros for a plain pick-up.
+///   `call` ([`Rule::shown`]: the partner call or the assignment) the
+///   driving target under that rule instead, where [`Rule::shows`] its role.
 pub fn write(
     world: &World,
     slots: usize,
@@ -83,7 +83,7 @@ pub fn write(
     }
     let shown = match call {
         None => world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo)).map(|i| world.cargo[i].destination),
-        Some(rule) => driving::target(world, u, rule).filter(|&(role, _)| role != Role::PickUp).map(|(_, p)| p),
+        Some(rule) => driving::target(world, u, rule).filter(|&(role, _)| rule.shows(role)).map(|(_, p)| p),
     };
     if let Some(p) = shown {
         put(out, &mut at, &point(p, scale));
