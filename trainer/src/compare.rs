@@ -466,6 +466,8 @@ mod tests {
         c.env.lone_holder_waits = true;
         c.train_max_small = Some(10);
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait small10 shared H1");
+        c.env.assigned_targets = true;
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1");
     }
 
     #[test]
