@@ -86,9 +86,11 @@ pub struct EnvConfig {
     /// fetches; the free UAVs left over have no driving target. The RADAR's
     /// destination slot shows each UAV its target (zeros for a free UAV
     /// with none), so a UAV reads whether it is the one to go. The paper's
-    /// rule pulls every free UAV to the nearest cube, so all five crowd the
-    /// one small cube and collide on it. It changes what the actors read,
-    /// like `partner_call`, and overrides it. Left out of the JSON when off.
+    /// rule pulls every free UAV to the nearest cube. (Measured in
+    /// docs/results: it does not stop the learners crowding the small hub,
+    /// where the pick-up still pays whoever touches the cube.) It changes
+    /// what the actors read, like `partner_call`, and overrides it. Left
+    /// out of the JSON when off.
     #[serde(skip_serializing_if = "is_false")]
     pub assigned_targets: bool,
 }
@@ -262,9 +264,9 @@ impl EnvConfig {
 
     /// The same scene under the paper's rules: without the training
     /// levers (`lone_holder_waits`, `partner_call`, `assigned_targets`).
-    /// Evaluations score every policy on it, so the planner and random play read the paper's
-    /// observations; a policy file trained with a lever that changes what
-    /// its actors read turns it back on for them
+    /// Evaluations score every policy on it, so the planner and random
+    /// play read the paper's observations; a policy file trained with a
+    /// lever that changes what its actors read turns it back on for them
     /// ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
     pub fn paper_rules(&self) -> Self {
         Self { lone_holder_waits: false, partner_call: false, assigned_targets: false, ..self.clone() }
