@@ -170,6 +170,9 @@ pub fn run_label(cfg: &TrainConfig) -> String {
         lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));
     }
     lever(cfg.guide_envs > 0, format!("guided{}", cfg.guide_envs));
+    // Actors started from a file (a curriculum stage, a fine-tune, an
+    // imitation warm start) are another protocol than a fresh start.
+    lever(cfg.init_actors.is_some(), "init".into());
     label
 }
 
@@ -468,6 +471,8 @@ mod tests {
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait small10 shared H1");
         c.env.assigned_targets = true;
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1");
+        c.init_actors = Some("stage1/policy.safetensors".into());
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init");
     }
 
     #[test]
