@@ -53,6 +53,34 @@ fn park(env: &mut Env, u: usize) {
     place(env, u, Vec3::new(-6.0 + u as f32, 9.0, -6.0));
 }
 
+/// The scene of the driving-target tests: UAV 0 holds the big cube alone
+/// (resting on it), every other UAV parked out of the way. Returns the env
+/// and the big and small cubes' positions.
+fn lone_holder_scene(cfg: EnvConfig) -> (Env, Vec3, Vec3) {
+    let n = cfg.num_agents;
+    let mut env = Env::new(cfg).unwrap();
+    env.reset(3);
+    let (cube, small) = (cargo_pos(&env, CargoKind::Big), cargo_pos(&env, CargoKind::Small));
+    for u in 1..n {
+        park(&mut env, u);
+    }
+    place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
+    step(&mut env, &vec![H; n]);
+    assert!(matches!(env.world().uavs[0].holding, Some(h) if h.kind == CargoKind::Big));
+    (env, cube, small)
+}
+
+/// The RADAR's last slot of UAV `u`: destination (or target) and distance.
+fn last_slot(env: &Env, u: usize) -> Vec<f32> {
+    let o = env.observation(u).unwrap();
+    o[o.len() - 4..].to_vec()
+}
+
+/// What the last slot holds for a point `p` seen from `at` (raw units).
+fn shown(p: Vec3, at: Vec3) -> Vec<f32> {
+    vec![p.x, p.y, p.z, distance(at, p)]
+}
+
 #[test]
 fn small_cargo_pick_up_then_delivery_pays_20_and_20() {
     let mut env = env(1, 0);
@@ -520,14 +548,7 @@ fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
             partner_call: call,
             ..EnvConfig::default()
         };
-        let mut env = Env::new(cfg).unwrap();
-        env.reset(3);
-        let (cube, small) = (cargo_pos(&env, CargoKind::Big), cargo_pos(&env, CargoKind::Small));
-        park(&mut env, 1);
-        park(&mut env, 2);
-        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
-        step(&mut env, &[H, H, H]);
-        assert!(matches!(env.world().uavs[0].holding, Some(h) if h.kind == CargoKind::Big));
+        let (mut env, cube, small) = lone_holder_scene(cfg);
         let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
 
         // UAV 1 a quarter of the way from the small cube to the big one,
@@ -543,11 +564,7 @@ fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
         assert_eq!(target(&env, 2), (Role::PickUp, small), "call {call}");
         assert_eq!(target(&env, 0), (Role::Wait, cube), "call {call}");
 
-        let slot = |env: &Env, u| {
-            let o = env.observation(u).unwrap();
-            o[o.len() - 4..].to_vec()
-        };
-        let shown = |p: Vec3, at: Vec3| vec![p.x, p.y, p.z, distance(at, p)];
+        let slot = last_slot;
         if call {
             assert_eq!(slot(&env, 1), shown(cube, one));
             assert_eq!(slot(&env, 0), shown(cube, env.world().uavs[0].position));
@@ -587,15 +604,7 @@ fn each_cube_draws_one_free_uav_when_targets_are_assigned() {
             assigned_targets: assigned,
             ..EnvConfig::default()
         };
-        let mut env = Env::new(cfg).unwrap();
-        env.reset(3);
-        let (cube, small) = (cargo_pos(&env, CargoKind::Big), cargo_pos(&env, CargoKind::Small));
-        for u in 1..4 {
-            park(&mut env, u);
-        }
-        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
-        step(&mut env, &[H, H, H, H]);
-        assert!(matches!(env.world().uavs[0].holding, Some(h) if h.kind == CargoKind::Big));
+        let (mut env, cube, small) = lone_holder_scene(cfg);
 
         let one = small + Vec3::new(0.0, 3.0, 0.0);
         let two = cube + Vec3::new(0.0, 4.0, 0.0);
@@ -616,11 +625,7 @@ fn each_cube_draws_one_free_uav_when_targets_are_assigned() {
         assert_eq!(target(&env, 2), Some((role_two, cube)));
         assert_eq!(target(&env, 3), if assigned { None } else { Some((Role::PickUp, small)) });
 
-        let slot = |env: &Env, u| {
-            let o = env.observation(u).unwrap();
-            o[o.len() - 4..].to_vec()
-        };
-        let shown = |p: Vec3, at: Vec3| vec![p.x, p.y, p.z, distance(at, p)];
+        let slot = last_slot;
         if assigned {
             assert_eq!(slot(&env, 0), shown(cube, env.world().uavs[0].position));
             assert_eq!(slot(&env, 1), shown(small, one));
