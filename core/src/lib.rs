@@ -27,6 +27,9 @@
 //! - optionally, a lone holder calls the nearest free UAV: its driving
 //!   target is the cube and the RADAR's destination slot shows it; off by
 //!   default ([`EnvConfig::partner_call`]);
+//! - optionally, each cube that wants a UAV draws one free UAV, matched
+//!   nearest pair first, and the RADAR's destination slot shows each UAV
+//!   its target; off by default ([`EnvConfig::assigned_targets`]);
 //! - the driving reward pays for this step's motion and restarts when the
 //!   target changes ([`driving`]);
 //! - RADAR lists other UAVs nearest first, and compares each cargo kind's
