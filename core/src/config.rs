@@ -272,6 +272,13 @@ impl EnvConfig {
         Self { lone_holder_waits: false, partner_call: false, assigned_targets: false, ..self.clone() }
     }
 
+    /// Whether a training lever makes the RADAR's destination slot show the
+    /// driving target (`partner_call` or `assigned_targets`), so a policy
+    /// file trained with it must play with it.
+    pub fn shows_driving_target(&self) -> bool {
+        self.partner_call || self.assigned_targets
+    }
+
     /// RADAR slots for other UAVs after resolving the default.
     pub fn resolved_radar_slots(&self) -> usize {
         self.radar_slots.unwrap_or(self.num_agents.saturating_sub(1))

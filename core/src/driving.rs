@@ -47,7 +47,7 @@ impl Rule {
     /// lever that changes that slot (the call or the assignment); `None`
     /// under the paper's RADAR.
     pub fn shown(cfg: &EnvConfig) -> Option<Self> {
-        (cfg.partner_call || cfg.assigned_targets).then(|| Self::for_config(cfg))
+        cfg.shows_driving_target().then(|| Self::for_config(cfg))
     }
 
     /// Whether the destination slot shows a target of this role: every
@@ -152,11 +152,6 @@ fn called_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
 /// at `u`'s pair, so it costs a few rounds of (free UAVs x cubes) distances
 /// and allocates nothing.
 fn assigned_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
-    let wants = |c: &crate::world::Cargo| match c.carrier {
-        Carrier::Waiting => Some(Role::PickUp),
-        Carrier::One(_) if c.kind == CargoKind::Big => Some(Role::Join),
-        _ => None,
-    };
     // UAVs and cubes already matched. A UAV index is below MAX_AGENTS (64),
     // and each round takes one cube, so at most 64 cubes are ever taken.
     let mut uav_taken: u64 = 0;
@@ -170,10 +165,11 @@ fn assigned_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
                 continue;
             }
             for (i, c) in world.cargo.iter().enumerate() {
-                let Some(role) = wants(c) else { continue };
-                if taken.contains(&i) {
+                if !c.is_available() || taken.contains(&i) {
                     continue;
                 }
+                // Available and held: a lone holder's big cube.
+                let role = if c.carrier == Carrier::Waiting { Role::PickUp } else { Role::Join };
                 let d = distance(o.position, c.position);
                 if best.is_none_or(|(bd, ..)| d < bd) {
                     best = Some((d, j, i, role));

@@ -214,9 +214,9 @@ impl Env {
 
     fn observe(&mut self) {
         let len = self.layout.len();
-        let call = Rule::shown(&self.cfg);
+        let targets = Rule::shown(&self.cfg);
         for (u, out) in self.observations.chunks_exact_mut(len).enumerate() {
-            sensors::observe(&self.world, &self.layout, call, &self.scale, u, out, &mut self.scratch);
+            sensors::observe(&self.world, &self.layout, targets, &self.scale, u, out, &mut self.scratch);
         }
     }
 

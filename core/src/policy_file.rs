@@ -331,10 +331,8 @@ impl PolicyFile {
             )));
         }
         // What the RADAR's destination slot shows depends on these three.
-        let shown = |c: &EnvConfig| {
-            let changed = c.partner_call || c.assigned_targets;
-            (c.partner_call, c.assigned_targets, changed && c.lone_holder_waits)
-        };
+        let shown =
+            |c: &EnvConfig| (c.partner_call, c.assigned_targets, c.shows_driving_target() && c.lone_holder_waits);
         if shown(cfg) != shown(&self.meta.env) {
             let says = |c: &EnvConfig| {
                 format!(
@@ -365,8 +363,8 @@ impl PolicyFile {
         let trained = &self.meta.env;
         // Without a lever that changes the RADAR the lone-holder rule only
         // shapes rewards, so the caller's choice stands.
-        let changed = trained.partner_call || trained.assigned_targets;
-        let lone_holder_waits = if changed { trained.lone_holder_waits } else { cfg.lone_holder_waits };
+        let lone_holder_waits =
+            if trained.shows_driving_target() { trained.lone_holder_waits } else { cfg.lone_holder_waits };
         EnvConfig {
             radar_slots: Some(self.meta.layout.radar_slots),
             obs_scaling: self.meta.obs_scaling,

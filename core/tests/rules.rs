@@ -564,15 +564,14 @@ fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
         assert_eq!(target(&env, 2), (Role::PickUp, small), "call {call}");
         assert_eq!(target(&env, 0), (Role::Wait, cube), "call {call}");
 
-        let slot = last_slot;
         if call {
-            assert_eq!(slot(&env, 1), shown(cube, one));
-            assert_eq!(slot(&env, 0), shown(cube, env.world().uavs[0].position));
+            assert_eq!(last_slot(&env, 1), shown(cube, one));
+            assert_eq!(last_slot(&env, 0), shown(cube, env.world().uavs[0].position));
         } else {
-            assert_eq!(slot(&env, 1), vec![0.0; 4]);
-            assert_eq!(slot(&env, 0), shown(dest, env.world().uavs[0].position));
+            assert_eq!(last_slot(&env, 1), vec![0.0; 4]);
+            assert_eq!(last_slot(&env, 0), shown(dest, env.world().uavs[0].position));
         }
-        assert_eq!(slot(&env, 2), vec![0.0; 4], "a plain pick-up shows nothing");
+        assert_eq!(last_slot(&env, 2), vec![0.0; 4], "a plain pick-up shows nothing");
 
         // One step of UAV 1 toward the big cube pays the approach with the
         // call, and the retreat from the small cube without it.
@@ -625,18 +624,17 @@ fn each_cube_draws_one_free_uav_when_targets_are_assigned() {
         assert_eq!(target(&env, 2), Some((role_two, cube)));
         assert_eq!(target(&env, 3), if assigned { None } else { Some((Role::PickUp, small)) });
 
-        let slot = last_slot;
         if assigned {
-            assert_eq!(slot(&env, 0), shown(cube, env.world().uavs[0].position));
-            assert_eq!(slot(&env, 1), shown(small, one));
-            assert_eq!(slot(&env, 2), shown(cube, two));
+            assert_eq!(last_slot(&env, 0), shown(cube, env.world().uavs[0].position));
+            assert_eq!(last_slot(&env, 1), shown(small, one));
+            assert_eq!(last_slot(&env, 2), shown(cube, two));
         } else {
             let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
-            assert_eq!(slot(&env, 0), shown(dest, env.world().uavs[0].position));
-            assert_eq!(slot(&env, 1), vec![0.0; 4]);
-            assert_eq!(slot(&env, 2), vec![0.0; 4]);
+            assert_eq!(last_slot(&env, 0), shown(dest, env.world().uavs[0].position));
+            assert_eq!(last_slot(&env, 1), vec![0.0; 4]);
+            assert_eq!(last_slot(&env, 2), vec![0.0; 4]);
         }
-        assert_eq!(slot(&env, 3), vec![0.0; 4]);
+        assert_eq!(last_slot(&env, 3), vec![0.0; 4]);
 
         let action = heading(three, small);
         let (r, ev) = step(&mut env, &[H, H, H, action]);

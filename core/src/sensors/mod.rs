@@ -58,12 +58,12 @@ pub struct Scratch {
 }
 
 /// Writes the observation of UAV `u` into `out` (`layout.len()` floats);
-/// `call` is the driving rule when the config changes what the RADAR shows
+/// `targets` is the driving rule when the config changes what the RADAR shows
 /// ([`Rule::shown`](crate::driving::Rule::shown)).
 pub fn observe(
     world: &crate::world::World,
     layout: &ObsLayout,
-    call: Option<crate::driving::Rule>,
+    targets: Option<crate::driving::Rule>,
     scale: &Scale,
     u: usize,
     out: &mut [Real],
@@ -71,5 +71,5 @@ pub fn observe(
 ) {
     raycast::write(world, u, &mut out[layout.raycast.range()]);
     ins::write(world, u, scale, &mut out[layout.ins.range()]);
-    radar::write(world, layout.radar_slots, call, u, scale, &mut out[layout.radar.range()], &mut scratch.neighbours);
+    radar::write(world, layout.radar_slots, targets, u, scale, &mut out[layout.radar.range()], &mut scratch.neighbours);
 }

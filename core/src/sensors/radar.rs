@@ -28,12 +28,12 @@ fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
 ///   zeros for a kind with none within 15 m (**deviation**: the original
 ///   compared the small distance against the big one);
 /// - holding: destination position (3) and distance (1), else zeros; with
-///   `call` ([`Rule::shown`]: the partner call or the assignment) the
+///   `targets` ([`Rule::shown`]: the partner call or the assignment) the
 ///   driving target under that rule instead, where [`Rule::shows`] its role.
 pub fn write(
     world: &World,
     slots: usize,
-    call: Option<Rule>,
+    targets: Option<Rule>,
     u: usize,
     scale: &Scale,
     out: &mut [Real],
@@ -81,7 +81,7 @@ pub fn write(
     for found in [big, small] {
         put(out, &mut at, &[found.map_or(0.0, |(d, _)| d / scale.distance)]);
     }
-    let shown = match call {
+    let shown = match targets {
         None => world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo)).map(|i| world.cargo[i].destination),
         Some(rule) => driving::target(world, u, rule).filter(|&(role, _)| rule.shows(role)).map(|(_, p)| p),
     };
