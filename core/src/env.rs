@@ -213,11 +213,15 @@ impl Env {
     }
 
     fn observe(&mut self) {
-        let len = self.layout.len();
         let targets = Rule::shown(&self.cfg);
-        for (u, out) in self.observations.chunks_exact_mut(len).enumerate() {
-            sensors::observe(&self.world, &self.layout, targets, &self.scale, u, out, &mut self.scratch);
-        }
+        sensors::observe_all(
+            &self.world,
+            &self.layout,
+            targets,
+            &self.scale,
+            &mut self.observations,
+            &mut self.scratch,
+        );
     }
 
     /// The current observations, UAV-major.

@@ -55,21 +55,66 @@ pub fn cargo_one_hot(kind: Option<CargoKind>) -> [Real; 3] {
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
     neighbours: Vec<(Real, usize)>,
+    frame: Frame,
 }
 
-/// Writes the observation of UAV `u` into `out` (`layout.len()` floats);
-/// `targets` is the driving rule when the config changes what the RADAR shows
-/// ([`Rule::shown`](crate::driving::Rule::shown)).
-pub fn observe(
+/// What every UAV's INS and RADAR read of the world, computed once per step
+/// instead of once per reader: the UAVs' and hubs' positions in the
+/// observation's units and the distances between UAVs. The divisions and
+/// square roots behind them were most of the observation's cost; the values
+/// are the same operations on the same inputs, so observations are
+/// bit-identical to computing them per reader.
+#[derive(Clone, Debug, Default)]
+struct Frame {
+    /// Each UAV's position, divided by the scale.
+    positions: Vec<[Real; 3]>,
+    /// Distance between UAVs i and j at `i * n + j`: in metres, and divided
+    /// by the scale. A distance is symmetric bit for bit (a - b is exactly
+    /// -(b - a)), so each pair's is computed once.
+    distances: Vec<(Real, Real)>,
+    /// The big and the small hub's positions, divided by the scale.
+    hubs: [[Real; 3]; 2],
+    /// Each cargo's position (in `World::cargo`'s order), divided by the
+    /// scale.
+    cargo: Vec<[Real; 3]>,
+}
+
+impl Frame {
+    fn update(&mut self, world: &crate::world::World, scale: &Scale) {
+        let n = world.uavs.len();
+        self.positions.clear();
+        self.positions.extend(world.uavs.iter().map(|o| radar::point(o.position, scale)));
+        self.distances.clear();
+        self.distances.resize(n * n, (0.0, 0.0));
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = crate::math::distance(world.uavs[i].position, world.uavs[j].position);
+                self.distances[i * n + j] = (d, d / scale.distance);
+                self.distances[j * n + i] = (d, d / scale.distance);
+            }
+        }
+        self.hubs = [radar::point(world.big_hub.position, scale), radar::point(world.small_hub.position, scale)];
+        self.cargo.clear();
+        self.cargo.extend(world.cargo.iter().map(|c| radar::point(c.position, scale)));
+    }
+}
+
+/// Writes the observations of every UAV into `out` (`layout.len()` floats
+/// each, UAV-major); `targets` is the driving rule when the config changes
+/// what the RADAR shows ([`Rule::shown`](crate::driving::Rule::shown)).
+pub fn observe_all(
     world: &crate::world::World,
     layout: &ObsLayout,
     targets: Option<crate::driving::Rule>,
     scale: &Scale,
-    u: usize,
     out: &mut [Real],
     scratch: &mut Scratch,
 ) {
-    raycast::write(world, u, &mut out[layout.raycast.range()]);
-    ins::write(world, u, scale, &mut out[layout.ins.range()]);
-    radar::write(world, layout.radar_slots, targets, u, scale, &mut out[layout.radar.range()], &mut scratch.neighbours);
+    scratch.frame.update(world, scale);
+    let Scratch { neighbours, frame } = scratch;
+    for (u, out) in out.chunks_exact_mut(layout.len()).enumerate() {
+        raycast::write(world, u, &mut out[layout.raycast.range()]);
+        ins::write(world, u, frame.positions[u], scale, &mut out[layout.ins.range()]);
+        radar::write(world, frame, layout.radar_slots, targets, u, scale, &mut out[layout.radar.range()], neighbours);
+    }
 }

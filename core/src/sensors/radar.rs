@@ -14,7 +14,8 @@ fn put(out: &mut [Real], at: &mut usize, values: &[Real]) {
     *at += values.len();
 }
 
-fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
+/// A point in the observation's units.
+pub(super) fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
     let p = p / scale.position;
     [p.x, p.y, p.z]
 }
@@ -30,8 +31,10 @@ fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
 /// - holding: destination position (3) and distance (1), else zeros; with
 ///   `targets` ([`Rule::shown`]: the partner call or the assignment) the
 ///   driving target under that rule instead, where [`Rule::shows`] its role.
-pub fn write(
+#[allow(clippy::too_many_arguments)]
+pub(super) fn write(
     world: &World,
+    frame: &super::Frame,
     slots: usize,
     targets: Option<Rule>,
     u: usize,
@@ -42,39 +45,40 @@ pub fn write(
     out.fill(0.0);
     let me = world.uavs[u].position;
     neighbours.clear();
-    neighbours
-        .extend(world.uavs.iter().enumerate().filter(|&(j, _)| j != u).map(|(j, o)| (distance(me, o.position), j)));
+    let n = world.uavs.len();
+    let row = &frame.distances[u * n..(u + 1) * n];
+    neighbours.extend(row.iter().enumerate().filter(|&(j, _)| j != u).map(|(j, &(d, _))| (d, j)));
     neighbours.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut at = 0;
     for slot in 0..slots {
         match neighbours.get(slot) {
-            Some(&(d, j)) => {
-                let other = &world.uavs[j];
-                put(out, &mut at, &point(other.position, scale));
-                put(out, &mut at, &[d / scale.distance]);
-                put(out, &mut at, &cargo_one_hot(other.holding.map(|h| h.kind)));
+            Some(&(_, j)) => {
+                put(out, &mut at, &frame.positions[j]);
+                put(out, &mut at, &[row[j].1]);
+                put(out, &mut at, &cargo_one_hot(world.uavs[j].holding.map(|h| h.kind)));
             }
             None => at += super::RADAR_SLOT_LEN,
         }
     }
     let (big_hub, small_hub) = (world.big_hub.position, world.small_hub.position);
-    put(out, &mut at, &point(big_hub, scale));
-    put(out, &mut at, &point(small_hub, scale));
+    put(out, &mut at, &frame.hubs[0]);
+    put(out, &mut at, &frame.hubs[1]);
     put(out, &mut at, &[distance(me, big_hub) / scale.distance, distance(me, small_hub) / scale.distance]);
 
     let nearest = |kind| {
         world
             .cargo
             .iter()
-            .filter(|c| c.kind == kind && c.is_available())
-            .map(|c| (distance(me, c.position), c.position))
+            .zip(&frame.cargo)
+            .filter(|(c, _)| c.kind == kind && c.is_available())
+            .map(|(c, p)| (distance(me, c.position), p))
             .filter(|&(d, _)| d <= RADAR_CARGO_RANGE)
             .min_by(|a, b| a.0.total_cmp(&b.0))
     };
     let (big, small) = (nearest(CargoKind::Big), nearest(CargoKind::Small));
     for found in [big, small] {
         match found {
-            Some((_, p)) => put(out, &mut at, &point(p, scale)),
+            Some((_, p)) => put(out, &mut at, p),
             None => at += 3,
         }
     }
