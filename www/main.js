@@ -8,6 +8,7 @@ import * as THREE from 'three';
 import { BUILT_IN, WORLD, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
 import { cancelFastForward, startFastForward, warmFastForward } from './fast-forward.js';
 import { copyFrame, makeScene } from './scene.js';
+import { makeGovernor } from './quality.js';
 import { KEYS, showEvents, showProbs, showSenses } from './uav-panel.js';
 
 const $ = (id) => document.getElementById(id);
@@ -319,7 +320,10 @@ async function main() {
       state.second?.free();
       state.second = next;
       $('pane-b').hidden = false;
-      if (view && !view2) view2 = makeScene($('pane-b'), view.camera);
+      if (view && !view2) {
+        view2 = makeScene($('pane-b'), view.camera);
+        if (state.quality) view2?.renderer.setPixelRatio(state.quality.ratio);
+      }
       view?.resize();
       view2?.resize();
       view2?.setMap(next.map_size());
@@ -468,7 +472,17 @@ async function main() {
     });
   }
 
-  const frame = () => {
+  // Fewer pixels when the page cannot draw 50 frames a second (www/quality.js).
+  const quality = makeGovernor({
+    max: Math.min(window.devicePixelRatio, 2),
+    apply: (ratio) => {
+      view?.renderer.setPixelRatio(ratio);
+      view2?.renderer.setPixelRatio(ratio);
+    },
+  });
+  state.quality = quality;
+  const frame = (now) => {
+    quality.tick(now);
     const t0 = performance.now();
     const steps = state.paused ? (state.stepOnce ? 1 : 0) : Number($('speed').value);
     state.stepOnce = false;
@@ -535,7 +549,8 @@ async function main() {
     },
     // The last fast-forward's episodes, as they came in.
     fastForward: () => state.fastForward ?? [],
-    timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames }),
+    timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames,
+      pixelRatio: state.quality?.ratio }),
     stepsPerSecond: (steps = 500) => {
       const t = performance.now();
       pg.step(steps);

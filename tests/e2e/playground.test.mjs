@@ -5,51 +5,26 @@
 // UAV knob, says what is wrong with a knob in its own words, restores a
 // scene from its link, shows what a selected UAV senses as the native env
 // computes it, lets a UAV be flown by keyboard, runs a second policy side
-// by side, fast-forwards episodes in a
-// worker with the Scores of `trainer eval`, survives a corrupt policy file,
-// and meets its frame budget.
+// by side, survives a corrupt policy file and meets its frame budget
+// (fast-forward has its own file: it measures the frame rate of a page
+// alone in its browser).
 // Needs `scripts/build-web` first. Writes a screenshot and the measured figures
 // to target-e2e/.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { createServer } from 'node:http';
-import { readFile, mkdir, writeFile, copyFile } from 'node:fs/promises';
-import { extname, join, normalize, resolve } from 'node:path';
+import { mkdir, writeFile, copyFile, readFile } from 'node:fs/promises';
+import { join } from 'node:path';
 import { gzipSync } from 'node:zlib';
-import { execFileSync } from 'node:child_process';
-import { chromium } from 'playwright-core';
-
-const ROOT = resolve(import.meta.dirname, '../..');
-const WWW = join(ROOT, 'www');
-const OUT = join(ROOT, 'target-e2e');
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm',
-  '.json': 'application/json', '.safetensors': 'application/octet-stream' };
+import { OUT, ROOT, WWW, launch, serve } from './harness.mjs';
 
 let server, browser, page, url;
 const consoleErrors = [];
 const figures = {};
 
 before(async () => {
-  server = createServer(async (req, res) => {
-    const path = normalize(decodeURIComponent(new URL(req.url, 'http://x').pathname)).replace(/^(\.\.[/\\])+/, '');
-    const file = join(WWW, path.endsWith('/') ? `${path}index.html` : path);
-    try {
-      const body = await readFile(file);
-      res.writeHead(200, { 'content-type': TYPES[extname(file)] ?? 'application/octet-stream' });
-      res.end(body);
-    } catch {
-      res.writeHead(404);
-      res.end('not found');
-    }
-  });
-  await new Promise((ok) => server.listen(0, '127.0.0.1', ok));
-  url = `http://127.0.0.1:${server.address().port}/`;
-  browser = await chromium.launch({
-    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking',
-      '--disable-component-update', '--no-first-run', '--disable-sync', '--disable-dev-shm-usage'],
-  });
+  ({ server, url } = await serve());
+  browser = await launch();
   page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
   page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
@@ -316,59 +291,6 @@ test('a keyboard-flown UAV moves as the keys say, and its events are logged', as
   } finally {
     await other.close();
   }
-});
-
-test('fast-forward plays episodes off the main thread with the Scores of trainer eval', async () => {
-  // The trainer that `cargo test` built (scripts/test sets FMAAC_TRAINER).
-  const trainer = process.env.FMAAC_TRAINER
-    ?? join(process.env.CARGO_TARGET_DIR ?? join(ROOT, 'target'), 'debug/trainer');
-  const expected = JSON.parse(execFileSync(trainer, ['eval', '--policy', join(WWW, 'policies/maac.safetensors'),
-    '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
-  await withLink('#seed=3&steps=3000&speed=1&policy=maac.safetensors', async (other) => {
-    await other.fill('#ff-episodes', '5');
-    // The page's own frame rate over a second before the run, as the
-    // baseline of this machine's headless GL, with the worker already up.
-    await other.waitForFunction(() => window.fmaac.timing().frames > 30);
-    const baseline = await other.evaluate(() => new Promise((done) => {
-      const [t0, f0] = [performance.now(), window.fmaac.timing().frames];
-      setTimeout(() => done((window.fmaac.timing().frames - f0) / ((performance.now() - t0) / 1000)), 1000);
-    }));
-    figures.page_fps_before_fast_forward = baseline;
-    // Frames of the page's own loop while the worker plays.
-    const probe = other.evaluate(() => new Promise((done) => {
-      const t0 = performance.now();
-      const f0 = window.fmaac.timing().frames;
-      const wait = () => {
-        if (document.body.dataset.fastForward === 'done') {
-          const seconds = (performance.now() - t0) / 1000;
-          done({ seconds, fps: (window.fmaac.timing().frames - f0) / seconds });
-        } else requestAnimationFrame(wait);
-      };
-      requestAnimationFrame(wait);
-    }));
-    await other.click('#ff-run');
-    const { seconds, fps } = await probe;
-    figures.fast_forward_seconds = seconds;
-    figures.fast_forward_page_fps = fps;
-    const got = await other.evaluate(() => window.fmaac.fastForward());
-    assert.equal(got.length, 1, 'one pane, one series');
-    assert.deepEqual(got[0].episodes.map((e) => [e.seed, e.score, e.big, e.collisions]),
-      expected.map((e) => [e.seed, e.score, e.big, e.collisions]));
-    assert.ok(expected.some((e) => e.score > 0), 'the policy delivers something');
-    assert.match(await other.textContent('#ff-summary'), /^done\. maac\.safetensors: 5 episodes, mean Score/);
-    // The issue asks for 30 frames per second. This headless Chromium
-    // draws with software GL on 2 cores, which the worker shares, so the
-    // test holds only "the page kept drawing" and reports the rate beside
-    // the page's own rate just before.
-    assert.ok(fps > 0, `the page drew no frame in ${seconds.toFixed(2)} s`);
-    // Cancel stops a long run early.
-    await other.fill('#ff-episodes', '1000');
-    await other.click('#ff-run');
-    await other.waitForFunction(() => document.querySelector('#ff-progress').value > 0);
-    await other.click('#ff-cancel');
-    await other.waitForFunction(() => document.body.dataset.fastForward === 'done');
-    assert.match(await other.textContent('#ff-summary'), /^cancelled\. maac\.safetensors: \d+ episodes/);
-  });
 });
 
 test('side by side: a second policy in lockstep on the same layout, within the frame budget', async () => {
