@@ -59,9 +59,9 @@ pub struct Scratch {
 }
 
 /// What every UAV's INS and RADAR read of the world, computed once per step
-/// instead of once per reader: the UAVs' and hubs' positions in the
-/// observation's units and the distances between UAVs. The divisions and
-/// square roots behind them were most of the observation's cost; the values
+/// instead of once per reader: the UAVs', hubs' and cargo's positions in the
+/// observation's units and the distances between UAVs (with 5 UAVs, 10
+/// square roots instead of 20 and a quarter of the divisions). The values
 /// are the same operations on the same inputs, so observations are
 /// bit-identical to computing them per reader.
 #[derive(Clone, Debug, Default)]
