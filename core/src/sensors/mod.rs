@@ -61,7 +61,7 @@ pub struct Scratch {
 /// What every UAV's INS and RADAR read of the world, computed once per step
 /// instead of once per reader: the UAVs', hubs' and cargo's positions in the
 /// observation's units and the distances between UAVs (with 5 UAVs, 10
-/// square roots instead of 20 and a quarter of the divisions). The values
+/// square roots instead of 20 and under half of the divisions). The values
 /// are the same operations on the same inputs, so observations are
 /// bit-identical to computing them per reader.
 #[derive(Clone, Debug, Default)]
@@ -89,8 +89,9 @@ impl Frame {
         for i in 0..n {
             for j in i + 1..n {
                 let d = crate::math::distance(world.uavs[i].position, world.uavs[j].position);
-                self.distances[i * n + j] = (d, d / scale.distance);
-                self.distances[j * n + i] = (d, d / scale.distance);
+                let both = (d, d / scale.distance);
+                self.distances[i * n + j] = both;
+                self.distances[j * n + i] = both;
             }
         }
         self.hubs = [radar::point(world.big_hub.position, scale), radar::point(world.small_hub.position, scale)];
