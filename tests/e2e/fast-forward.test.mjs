@@ -12,7 +12,7 @@ import assert from 'node:assert/strict';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { execFileSync } from 'node:child_process';
-import { OUT, TRAINER, WWW, launch, serve } from './harness.mjs';
+import { OUT, TRAINER, WWW, launch, openLink, serve } from './harness.mjs';
 
 let server, browser, url;
 const figures = {};
@@ -39,12 +39,8 @@ const frameRate = (page, ms) => page.evaluate((ms) => new Promise((done) => {
 test('fast-forward plays episodes off the main thread with the Scores of trainer eval', async () => {
   const expected = JSON.parse(execFileSync(TRAINER, ['eval', '--policy', join(WWW, 'policies/maac.safetensors'),
     '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
-  const page = await browser.newPage({ viewport: { width: 960, height: 540 } });
-  const errors = [];
-  page.on('pageerror', (e) => errors.push(String(e)));
+  const { page, errors } = await openLink(browser, url, '#seed=3&steps=3000&speed=1&policy=maac.safetensors');
   try {
-    await page.goto(`${url}#seed=3&steps=3000&speed=1&policy=maac.safetensors`);
-    await page.waitForSelector('body[data-policy-ready=true]', { state: 'attached', timeout: 30_000 });
     await page.fill('#ff-episodes', '5');
     // Two seconds for the resolution to settle (www/quality.js), then the
     // page's own rate as the baseline, with the worker already up.

@@ -41,3 +41,14 @@ export function launch() {
 // The trainer that `cargo test` built (scripts/test sets FMAAC_TRAINER).
 export const TRAINER = process.env.FMAAC_TRAINER
   ?? join(process.env.CARGO_TARGET_DIR ?? join(ROOT, 'target'), 'debug/trainer');
+
+// A fresh page of `browser` opened at `url` + `hash`, once its policy is
+// chosen; `errors` collects the page's uncaught errors.
+export async function openLink(browser, url, hash) {
+  const page = await browser.newPage({ viewport: { width: 960, height: 540 } });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(`${url}${hash}`);
+  await page.waitForSelector('body[data-policy-ready=true]', { state: 'attached', timeout: 30_000 });
+  return { page, errors };
+}

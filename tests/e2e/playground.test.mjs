@@ -16,7 +16,7 @@ import assert from 'node:assert/strict';
 import { mkdir, writeFile, copyFile, readFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { gzipSync } from 'node:zlib';
-import { OUT, ROOT, WWW, launch, serve } from './harness.mjs';
+import { OUT, ROOT, WWW, launch, openLink as harnessOpenLink, serve } from './harness.mjs';
 
 let server, browser, page, url;
 const consoleErrors = [];
@@ -152,11 +152,7 @@ async function withLink(hash, body) {
 
 /// A fresh page opened at `hash`, once its policy is chosen.
 async function openLink(hash) {
-  const other = await browser.newPage({ viewport: { width: 960, height: 540 } });
-  const errors = [];
-  other.on('pageerror', (e) => errors.push(String(e)));
-  await other.goto(`${url}${hash}`);
-  await other.waitForSelector('body[data-policy-ready=true]', { state: 'attached', timeout: 30_000 });
+  const { page: other, errors } = await harnessOpenLink(browser, url, hash);
   return { other, errors };
 }
 
