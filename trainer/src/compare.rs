@@ -159,6 +159,7 @@ pub fn run_label(cfg: &TrainConfig) -> String {
             (from, ramp) => format!("crash{}@{from}+{ramp}", cfg.collision_penalty),
         },
     );
+    lever(cfg.big_bonus > 0.0, format!("big+{}", cfg.big_bonus));
     lever(cfg.env.lone_holder_waits, "wait".into());
     lever(cfg.env.partner_call, "call".into());
     lever(cfg.env.assigned_targets, "assign".into());

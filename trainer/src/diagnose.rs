@@ -45,11 +45,14 @@ pub struct DiagnoseOptions {
     pub rollouts: usize,
     /// Seed of the episodes and rollouts.
     pub seed: u64,
+    /// A checkpoint of the run to look at instead of its latest (one the
+    /// run kept in `checkpoints/`).
+    pub checkpoint: Option<std::path::PathBuf>,
 }
 
 impl Default for DiagnoseOptions {
     fn default() -> Self {
-        Self { episodes: 4, states_per_episode: 8, rollouts: 8, seed: 0 }
+        Self { episodes: 4, states_per_episode: 8, rollouts: 8, seed: 0, checkpoint: None }
     }
 }
 
@@ -109,7 +112,8 @@ struct Probe {
     actions: Vec<Action>,
 }
 
-/// Runs the diagnostic on the run folder `dir` (its config and checkpoint).
+/// Runs the diagnostic on the run folder `dir` (its config and its latest
+/// checkpoint, or `opts.checkpoint`).
 pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Device) -> Result<DiagnoseReport> {
     if opts.episodes == 0 || opts.states_per_episode == 0 || opts.rollouts < 2 {
         bail!("diagnose needs at least 1 episode, 1 state per episode and 2 rollouts per state");
@@ -120,14 +124,16 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
     let cfg: TrainConfig =
         serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", config_path.display()))?;
     cfg.validate()?;
-    let ckpt = Checkpoint::load(&dir.join("checkpoint.safetensors"))?;
+    let ckpt_path = opts.checkpoint.clone().unwrap_or_else(|| dir.join("checkpoint.safetensors"));
+    let ckpt = Checkpoint::load(&ckpt_path)?;
     if ckpt.fingerprint != cfg.fingerprint() {
-        bail!("the checkpoint in {} belongs to another config than its config.json", dir.display());
+        bail!("the checkpoint {} belongs to another config than {}", ckpt_path.display(), config_path.display());
     }
     let mut learner = new_learner(&cfg, device)?;
     learner.restore(&ckpt.learner).context("the checkpoint does not fit this run's networks")?;
     let alpha = learner.entropy_weight().unwrap_or(0.0);
-    let (reward_mean, reward_std) = if cfg.normalise_rewards { normaliser(dir)? } else { (0.0, 1.0) };
+    let (reward_mean, reward_std) =
+        if cfg.normalise_rewards { normaliser(dir, ckpt.progress.episodes)? } else { (0.0, 1.0) };
 
     let p = cfg.protocol();
     let (gamma, k) = (p.gamma as f64, p.decision_period.max(1));
@@ -303,11 +309,17 @@ fn soft_return(
     Ok(total)
 }
 
-/// The normaliser's statistics from the run's last logged episode.
-fn normaliser(dir: &Path) -> Result<(f64, f64)> {
+/// The normaliser's statistics as logged at the checkpoint's last
+/// episode, `episodes` (the latest such line, should a resumed run have
+/// played episodes again).
+fn normaliser(dir: &Path, episodes: u64) -> Result<(f64, f64)> {
     let path = dir.join("metrics.jsonl");
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let last = text.lines().rev().find_map(|l| serde_json::from_str::<EpisodeRecord>(l).ok());
+    let last = text
+        .lines()
+        .rev()
+        .filter_map(|l| serde_json::from_str::<EpisodeRecord>(l).ok())
+        .find(|r| r.episode <= episodes);
     match last.and_then(|r| r.reward_mean.zip(r.reward_std)) {
         Some((m, s)) if s > 0.0 => Ok((m, s)),
         _ => bail!(
@@ -337,7 +349,14 @@ mod tests {
         let mut env = Env::new(cfg).unwrap();
         env.reset(9);
         let probe = Probe { obs: env.observations().to_vec(), env, actions: vec![Action::Up, Action::Forward] };
-        let p = Protocol { decision_period: 3, n_step: 2, team_reward: 0.25, collision_penalty: 5.0, gamma: 0.9 };
+        let p = Protocol {
+            decision_period: 3,
+            n_step: 2,
+            team_reward: 0.25,
+            collision_penalty: 5.0,
+            big_bonus: 0.0,
+            gamma: 0.9,
+        };
         let u = Units { alpha: 0.3, reward_mean: 0.2, reward_std: 2.0, horizon: 8 };
         let got = soft_return(&probe, &actors, &p, &u, 5).unwrap();
 

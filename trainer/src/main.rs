@@ -88,6 +88,10 @@ enum Command {
         /// Seed of the episodes and rollouts.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// A checkpoint the run kept (RUN/checkpoints/episode-N.safetensors,
+        /// see --keep-checkpoints-every) instead of its latest.
+        #[arg(long, value_name = "FILE")]
+        checkpoint: Option<std::path::PathBuf>,
         /// Print the report, every sample included, as JSON.
         #[arg(long)]
         json: bool,
@@ -164,6 +168,11 @@ struct TrainArgs {
     /// Episodes between checkpoints [default: 25].
     #[arg(long)]
     checkpoint_every: Option<u64>,
+    /// Episodes between checkpoints kept in the run's checkpoints/ folder
+    /// beside the latest, for `trainer diagnose --checkpoint` [default: 0,
+    /// only the latest].
+    #[arg(long, value_name = "EPISODES")]
+    keep_checkpoints_every: Option<u64>,
     /// F-MAAC's dissimilarity layer: eq. 16 as written (`paper`), on
     /// encodings before the activation (`pre-activation`), or `off`
     /// [default: pre-activation for fmaac, off for maac].
@@ -243,6 +252,11 @@ struct TrainArgs {
     /// --collision-penalty [default: 0, at once].
     #[arg(long, value_name = "EPISODES")]
     collision_penalty_ramp: Option<u64>,
+    /// A training-only bonus to each holder of a big cube when a partner
+    /// joins and again on delivery, on top of the env's rewards; evaluation
+    /// still scores the env's own [default: 0].
+    #[arg(long, value_name = "B")]
+    big_bonus: Option<f64>,
     /// Small cargo per training episode instead of the env's --max-small:
     /// training episodes end with only big cargo left, as long evaluations
     /// do; the final evaluation and the policy file keep the env's
@@ -338,6 +352,7 @@ impl TrainArgs {
         set!(batch <- batch);
         set!(buffer <- buffer);
         set!(checkpoint_every <- checkpoint_every);
+        set!(keep_checkpoints_every <- keep_checkpoints_every);
         let ppo_flags = [
             ("--actor", self.actor.is_some()),
             ("--rollout-len", self.rollout_len.is_some()),
@@ -427,6 +442,7 @@ impl TrainArgs {
         set!(collision_penalty <- collision_penalty);
         set!(collision_penalty_from <- collision_penalty_from);
         set!(collision_penalty_ramp <- collision_penalty_ramp);
+        set!(big_bonus <- big_bonus);
         if self.train_max_small.is_some() {
             c.train_max_small = self.train_max_small;
         }
@@ -978,9 +994,14 @@ fn main() -> Result<()> {
                 print!("{}", fmaac_trainer::summarize::markdown(&rows));
             }
         }
-        Command::Diagnose { run, episodes, states, rollouts, seed, json } => {
-            let opts =
-                fmaac_trainer::diagnose::DiagnoseOptions { episodes, states_per_episode: states, rollouts, seed };
+        Command::Diagnose { run, episodes, states, rollouts, seed, checkpoint, json } => {
+            let opts = fmaac_trainer::diagnose::DiagnoseOptions {
+                episodes,
+                states_per_episode: states,
+                rollouts,
+                seed,
+                checkpoint,
+            };
             let r = fmaac_trainer::fpenv::with_flushed_denormals(|| {
                 fmaac_trainer::diagnose::diagnose(&run, &opts, &burn::tensor::Device::flex())
             })?;

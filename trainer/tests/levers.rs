@@ -93,7 +93,13 @@ fn a_decision_period_is_recorded_and_evaluation_honours_it() {
     assert_ne!(report.per_episode, played(1));
 
     // The critic diagnostic runs on the same folder, in the run's units.
-    let opts = fmaac_trainer::diagnose::DiagnoseOptions { episodes: 2, states_per_episode: 2, rollouts: 2, seed: 1 };
+    let opts = fmaac_trainer::diagnose::DiagnoseOptions {
+        episodes: 2,
+        states_per_episode: 2,
+        rollouts: 2,
+        seed: 1,
+        ..Default::default()
+    };
     let r = fmaac_trainer::diagnose::diagnose(&d, &opts, &Device::flex()).unwrap();
     assert_eq!(r.samples.len(), 2 * 2 * 3);
     assert_eq!(r.horizon % 3, 0, "whole n-step blocks");
@@ -101,5 +107,37 @@ fn a_decision_period_is_recorded_and_evaluation_honours_it() {
     for x in [r.mean_q, r.mean_mc, r.rmse, r.correlation, r.mean_q_spread] {
         assert!(x.is_finite(), "{r:?}");
     }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// A run that keeps checkpoints writes one every N episodes beside the
+/// latest, and the diagnostic reads a kept one in the units logged when it
+/// was taken.
+#[test]
+fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
+    let (d, _) = small_run("kept", |c| (c.episodes, c.keep_checkpoints_every) = (6, 4));
+    let mut kept: Vec<_> = std::fs::read_dir(d.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    kept.sort();
+    assert_eq!(kept, ["episode-000004.safetensors"]);
+    let path = fmaac_trainer::train::kept_checkpoint(&d, 4);
+    let ckpt = fmaac_trainer::train::checkpoint::Checkpoint::load(&path).unwrap();
+    assert_eq!(ckpt.progress.episodes, 4);
+
+    let records = log(&d);
+    assert_eq!(records.len(), 6);
+    let opts = fmaac_trainer::diagnose::DiagnoseOptions {
+        episodes: 1,
+        states_per_episode: 2,
+        rollouts: 2,
+        seed: 1,
+        checkpoint: Some(path),
+    };
+    let r = fmaac_trainer::diagnose::diagnose(&d, &opts, &Device::flex()).unwrap();
+    assert_eq!(r.episodes_trained, 4);
+    assert_eq!(Some(r.reward_std), records[3].reward_std, "episode 4's normaliser");
+    assert_ne!(records[3].reward_std, records[5].reward_std, "not the last episode's");
     std::fs::remove_dir_all(&d).ok();
 }

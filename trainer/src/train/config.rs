@@ -125,6 +125,11 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Episodes between checkpoints.
     pub checkpoint_every: u64,
+    /// Episodes between checkpoints kept in `checkpoints/` beside the
+    /// latest one (0: only the latest), so `trainer diagnose --checkpoint`
+    /// can look at the critic before, during and after a collapse.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub keep_checkpoints_every: u64,
     /// The learner's hyperparameters.
     pub hyper: Hyper,
     /// The environment (its `episode_len` is the training episode length).
@@ -183,6 +188,14 @@ pub struct TrainConfig {
     /// once), so the critic's targets do not jump.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub collision_penalty_ramp: u64,
+    /// A training-only bonus to each holder of a big cube when a second UAV
+    /// joins it and again when the pair delivers it, on top of the env's
+    /// rewards (0: the paper's). Per UAV the paper pays about as much for a
+    /// big cube (+40 or +50) as for a small one (+40), though a big one
+    /// takes two UAVs that must meet; learned policies carry a third of the
+    /// planner's. Metrics and evaluation still count the env's own rewards.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub big_bonus: f64,
     /// Small cargo per training episode, in place of `env.max_small`
     /// (None: the env's). With fewer, each training episode ends in a
     /// stretch where only big cargo waits, as a 3000-step evaluation does
@@ -236,6 +249,7 @@ impl TrainConfig {
             normalise_rewards: true,
             seed: 1,
             checkpoint_every: 25,
+            keep_checkpoints_every: 0,
             hyper: algo.hyper(),
             env,
             init_actors: None,
@@ -248,6 +262,7 @@ impl TrainConfig {
             collision_penalty: 0.0,
             collision_penalty_from: 0,
             collision_penalty_ramp: 0,
+            big_bonus: 0.0,
             train_max_small: None,
         }
     }
@@ -317,6 +332,7 @@ impl TrainConfig {
             n_step: self.n_step,
             team_reward: self.team_reward as f32,
             collision_penalty: (self.collision_penalty * self.collision_price_share(episode)) as f32,
+            big_bonus: self.big_bonus as f32,
             gamma: self.gamma() as f32,
         }
     }
@@ -393,6 +409,9 @@ impl TrainConfig {
         if !(0.0..=1000.0).contains(&self.collision_penalty) {
             bail!("collision_penalty must be between 0 and 1000, got {}", self.collision_penalty);
         }
+        if !(0.0..=1000.0).contains(&self.big_bonus) {
+            bail!("big_bonus must be between 0 and 1000, got {}", self.big_bonus);
+        }
         if self.collision_penalty == 0.0 && (self.collision_penalty_from > 0 || self.collision_penalty_ramp > 0) {
             bail!("collision_penalty_from and collision_penalty_ramp schedule collision_penalty, which is 0");
         }
@@ -438,6 +457,7 @@ impl TrainConfig {
         let mut c = self.clone();
         c.episodes = 0;
         c.checkpoint_every = 0;
+        c.keep_checkpoints_every = 0;
         serde_json::to_string(&c).unwrap_or_default()
     }
 }
@@ -485,7 +505,7 @@ mod tests {
             assert_eq!(back, c);
         }
         let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
-        for field in ["decision_period", "n_step", "team_reward", "collision_penalty"] {
+        for field in ["decision_period", "n_step", "team_reward", "collision_penalty", "big_bonus"] {
             // (also rules out collision_penalty_from and _ramp)
             assert!(!json.contains(field), "the paper's protocol writes no {field}");
         }
@@ -569,6 +589,8 @@ mod tests {
             (TrainConfig { team_reward: 1.5, ..c.clone() }, "team_reward"),
             (TrainConfig { collision_penalty: -1.0, ..c.clone() }, "collision_penalty"),
             (TrainConfig { collision_penalty: f64::NAN, ..c.clone() }, "collision_penalty"),
+            (TrainConfig { big_bonus: -5.0, ..c.clone() }, "big_bonus"),
+            (TrainConfig { big_bonus: f64::NAN, ..c.clone() }, "big_bonus"),
             (TrainConfig { envs: 4, guide_envs: 1, ..c.clone() }, "guide_envs"),
         ] {
             assert!(bad.validate().unwrap_err().to_string().contains(field), "{field}");

@@ -17,4 +17,4 @@ mod run;
 
 pub use config::{Algo, Hyper, TrainConfig};
 pub use on_policy::new_ppo;
-pub use run::{EpisodeRecord, RunOptions, RunSummary, new_learner, train};
+pub use run::{EpisodeRecord, RunOptions, RunSummary, kept_checkpoint, new_learner, train};

@@ -61,31 +61,46 @@ pub struct Protocol {
     /// A training-only charge per contact that begins, on top of the env's
     /// own -10 (0: the paper's rewards).
     pub collision_penalty: f32,
+    /// A training-only bonus to each of a big cube's two holders when they
+    /// pair and again when they deliver, on top of the env's rewards (0:
+    /// the paper's rewards).
+    pub big_bonus: f32,
     /// The learner's discount per decision.
     pub gamma: f32,
 }
 
 impl Default for Protocol {
     fn default() -> Self {
-        Self { decision_period: 1, n_step: 1, team_reward: 0.0, collision_penalty: 0.0, gamma: 0.99 }
+        Self { decision_period: 1, n_step: 1, team_reward: 0.0, collision_penalty: 0.0, big_bonus: 0.0, gamma: 0.99 }
     }
 }
 
 impl Protocol {
     /// Adds the step `env` just took to each UAV's running reward: the
     /// env's reward, less the extra collision charge for each contact the
-    /// UAV began. Rollouts and `diagnose` both pay through here.
+    /// UAV began, plus the big-cargo bonus for each pairing and delivery it
+    /// took part in. Rollouts and `diagnose` both pay through here.
     pub fn pay(&self, env: &Env, sum: &mut [f32]) {
+        use fmaac_core::Event;
         for (s, r) in sum.iter_mut().zip(env.rewards()) {
             *s += r;
         }
-        if self.collision_penalty != 0.0 {
-            for e in env.events() {
-                if let fmaac_core::Event::Collision { uav, .. } = *e {
-                    if let Some(s) = sum.get_mut(uav) {
-                        *s -= self.collision_penalty;
-                    }
+        if self.collision_penalty == 0.0 && self.big_bonus == 0.0 {
+            return;
+        }
+        let mut add = |u: usize, r: f32| {
+            if let Some(s) = sum.get_mut(u) {
+                *s += r;
+            }
+        };
+        for e in env.events() {
+            match *e {
+                Event::Collision { uav, .. } => add(uav, -self.collision_penalty),
+                Event::BigPaired { first, second, .. } | Event::BigDelivered { first, second, .. } => {
+                    add(first, self.big_bonus);
+                    add(second, self.big_bonus);
                 }
+                _ => {}
             }
         }
     }
@@ -382,6 +397,54 @@ mod tests {
         }
         // Pressed together, the pair's contact is charged once each.
         assert_eq!(contacts, [1, 1, 0]);
+    }
+
+    /// The big-cargo bonus lands on both holders when the pair forms and
+    /// again when it delivers, on nobody else, and on nothing else.
+    #[test]
+    fn the_big_bonus_pays_both_holders_on_pairing_and_delivery() {
+        use fmaac_core::CargoKind;
+        use fmaac_core::math::Vec3;
+        use fmaac_core::world::Carrier;
+        let cfg = EnvConfig { num_agents: 3, num_buildings: 0, ..EnvConfig::default() };
+        let mut env = Env::new(cfg).unwrap();
+        env.reset(3);
+        let bonus = Protocol { big_bonus: 25.0, ..Protocol::default() };
+        let place = |env: &mut Env, u: usize, p: Vec3| {
+            let w = env.world_mut_for_tests();
+            w.uavs[u].position = p;
+            w.uavs[u].velocity = Vec3::ZERO;
+            env.refresh_for_tests();
+        };
+        // Steps the env at rest and returns (the env's rewards, the
+        // rewards with the bonus).
+        let hover = |env: &mut Env| {
+            env.step(&[Action::Hover; 3]).unwrap();
+            let (mut plain, mut paid) = ([0.0f32; 3], [0.0f32; 3]);
+            Protocol::default().pay(env, &mut plain);
+            bonus.pay(env, &mut paid);
+            assert_eq!(plain, env.rewards());
+            (plain, paid)
+        };
+        let cube = env.world().cargo.iter().find(|c| c.kind == CargoKind::Big && c.carrier == Carrier::Waiting);
+        let cube = cube.unwrap().position;
+        for u in 1..3 {
+            place(&mut env, u, Vec3::new(-6.0 + u as f32, 9.0, -6.0));
+        }
+        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
+        let (plain, paid) = hover(&mut env);
+        assert_eq!((plain, paid), ([10.0, 0.0, 0.0], [10.0, 0.0, 0.0]), "a first hold earns no bonus");
+
+        place(&mut env, 1, cube + Vec3::new(0.92, 0.0, 0.0));
+        let (plain, paid) = hover(&mut env);
+        assert_eq!((plain, paid), ([10.0, 20.0, 0.0], [35.0, 45.0, 0.0]), "pairing pays both holders");
+
+        let held = env.world().uavs[0].holding.unwrap().cargo;
+        let dest = env.world().cargo.iter().find(|c| c.id == held).unwrap().destination;
+        place(&mut env, 0, dest + Vec3::new(-0.5, 1.5, 0.0));
+        place(&mut env, 1, dest + Vec3::new(0.5, 1.5, 0.0));
+        let (plain, paid) = hover(&mut env);
+        assert_eq!((plain, paid), ([30.0, 30.0, 0.0], [55.0, 55.0, 0.0]), "delivery pays both again");
     }
 
     #[test]

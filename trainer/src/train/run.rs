@@ -133,6 +133,12 @@ pub(super) const METRICS: &str = "metrics.jsonl";
 pub(super) const CHECKPOINT: &str = "checkpoint.safetensors";
 pub(super) const POLICY: &str = "policy.safetensors";
 
+/// Where the checkpoint kept after `episodes` episodes lives
+/// (`TrainConfig::keep_checkpoints_every`).
+pub fn kept_checkpoint(dir: &Path, episodes: u64) -> PathBuf {
+    dir.join("checkpoints").join(format!("episode-{episodes:06}.safetensors"))
+}
+
 /// Opens the run folder: a fresh run writes `config.json` (refusing a
 /// folder that already holds a run); a resumed one reads it back (with a
 /// new episode budget if given) and loads the checkpoint.
@@ -310,6 +316,8 @@ pub(super) struct Session<'a> {
     bar: ProgressBar,
     recent: VecDeque<f64>,
     last_checkpoint: u64,
+    /// `progress.episodes / keep_checkpoints_every` at the last kept one.
+    last_kept: u64,
     started: Instant,
     base_wall: f64,
     base_steps: u64,
@@ -333,6 +341,7 @@ impl<'a> Session<'a> {
             bar: progress_bar(dir, cfg, opts, progress.episodes),
             recent: VecDeque::new(),
             last_checkpoint: progress.episodes / cfg.checkpoint_every,
+            last_kept: progress.episodes / cfg.keep_checkpoints_every.max(1),
             started: Instant::now(),
             base_wall: progress.wall_seconds,
             base_steps: progress.env_steps,
@@ -376,11 +385,17 @@ impl<'a> Session<'a> {
         self.bar.set_position(progress.episodes);
         self.bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
         let cfg = self.cfg;
-        if progress.episodes / cfg.checkpoint_every > self.last_checkpoint || progress.episodes >= cfg.episodes {
+        let keep = cfg.keep_checkpoints_every > 0 && progress.episodes / cfg.keep_checkpoints_every > self.last_kept;
+        if keep || progress.episodes / cfg.checkpoint_every > self.last_checkpoint || progress.episodes >= cfg.episodes
+        {
             self.last_checkpoint = progress.episodes / cfg.checkpoint_every;
             let (learner, actors) = snapshot()?;
             let ckpt = Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner };
             ckpt.save(&self.dir.join(CHECKPOINT))?;
+            if keep {
+                self.last_kept = progress.episodes / cfg.keep_checkpoints_every;
+                ckpt.save(&kept_checkpoint(self.dir, progress.episodes))?;
+            }
             crate::io::write_policy(&self.dir.join(POLICY), &policy_file(cfg, actors, progress.episodes)?)?;
         }
         Ok(())
