@@ -79,6 +79,9 @@ pub struct DiagnoseReport {
     pub horizon: usize,
     /// The entropy weight alpha used for the soft term.
     pub alpha: f64,
+    /// The training-only charge per contact the returns pay, as the
+    /// collision price's schedule stood at the checkpoint.
+    pub collision_penalty: f64,
     /// The reward normaliser's mean and standard deviation used.
     pub reward_mean: f64,
     /// See `reward_mean`.
@@ -135,7 +138,9 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
     let (reward_mean, reward_std) =
         if cfg.normalise_rewards { normaliser(dir, ckpt.progress.episodes)? } else { (0.0, 1.0) };
 
-    let p = cfg.protocol();
+    // The rewards of the checkpoint's time: a kept checkpoint from before
+    // the collision charge's schedule completed learned the charge then.
+    let p = cfg.protocol_at(ckpt.progress.episodes.saturating_sub(1));
     let (gamma, k) = (p.gamma as f64, p.decision_period.max(1));
     if !(gamma > 0.0 && gamma < 1.0) {
         bail!("diagnose needs a discount in (0, 1) to cut its returns; this run's gamma is {gamma}");
@@ -233,6 +238,7 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
         episodes_trained: ckpt.progress.episodes,
         horizon,
         alpha,
+        collision_penalty: p.collision_penalty as f64,
         reward_mean,
         reward_std,
         mean_q,

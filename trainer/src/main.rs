@@ -1015,8 +1015,9 @@ fn main() -> Result<()> {
                     r.samples.len()
                 );
                 println!(
-                    "  returns over {} decisions, alpha {:.4}, reward normaliser mean {:.3} std {:.3}",
-                    r.horizon, r.alpha, r.reward_mean, r.reward_std
+                    "  returns over {} decisions, alpha {:.4}, reward normaliser mean {:.3} std {:.3}, \
+                     collision charge {}",
+                    r.horizon, r.alpha, r.reward_mean, r.reward_std, r.collision_penalty
                 );
                 println!(
                     "  mean Q {:.3}   mean Monte-Carlo return {:.3}   bias (Q - MC) {:+.3}",

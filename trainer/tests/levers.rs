@@ -115,7 +115,11 @@ fn a_decision_period_is_recorded_and_evaluation_honours_it() {
 /// was taken.
 #[test]
 fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
-    let (d, _) = small_run("kept", |c| (c.episodes, c.keep_checkpoints_every) = (6, 4));
+    let (d, _) = small_run("kept", |c| {
+        (c.episodes, c.keep_checkpoints_every) = (6, 4);
+        // The price starts with the last batch (episodes 5 and 6).
+        (c.collision_penalty, c.collision_penalty_from) = (30.0, 4);
+    });
     let mut kept: Vec<_> = std::fs::read_dir(d.join("checkpoints"))
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
@@ -139,5 +143,9 @@ fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     assert_eq!(r.episodes_trained, 4);
     assert_eq!(Some(r.reward_std), records[3].reward_std, "episode 4's normaliser");
     assert_ne!(records[3].reward_std, records[5].reward_std, "not the last episode's");
+    assert_eq!(r.collision_penalty, 0.0, "no charge yet at episode 4");
+    let latest = fmaac_trainer::diagnose::DiagnoseOptions { checkpoint: None, ..opts };
+    let r = fmaac_trainer::diagnose::diagnose(&d, &latest, &Device::flex()).unwrap();
+    assert_eq!((r.episodes_trained, r.collision_penalty), (6, 30.0));
     std::fs::remove_dir_all(&d).ok();
 }

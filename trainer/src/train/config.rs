@@ -318,7 +318,7 @@ impl TrainConfig {
     }
 
     /// How the rollouts turn steps into transitions once the collision
-    /// charge's schedule is complete (what `diagnose` measures against).
+    /// charge's schedule is complete.
     pub fn protocol(&self) -> super::rollout::Protocol {
         self.protocol_at(u64::MAX)
     }
@@ -613,7 +613,7 @@ mod tests {
             [charge(0), charge(99), charge(100), charge(101), charge(103), charge(5000)],
             [0.0, 0.0, 5.0, 10.0, 20.0, 20.0]
         );
-        assert_eq!(c.protocol().collision_penalty, 20.0, "diagnose sees the full charge");
+        assert_eq!(c.protocol().collision_penalty, 20.0, "the completed schedule's charge");
         let at_once = TrainConfig { collision_penalty_ramp: 0, ..c.clone() };
         assert_eq!(
             (at_once.protocol_at(99).collision_penalty, at_once.protocol_at(100).collision_penalty),
