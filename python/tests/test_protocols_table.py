@@ -1,0 +1,78 @@
+"""scripts/protocols-table.py: seeds grouped into protocols, a run seen
+twice counted once, the worst seed and the bars read off the means."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "protocols-table.py"
+
+
+def evaluation(policy, score, big, collisions, movement=1000.0, steps=3000):
+    return {
+        "policy": policy,
+        "mode": "sample" if policy == "random" else "greedy",
+        "seed": 0,
+        "episodes": 100,
+        "steps": steps,
+        "env": {"num_agents": 5},
+        "score_mean": score,
+        "small_mean": score - 1.5 * big,
+        "big_mean": big,
+        "movement_mean": movement,
+        "collisions_mean": collisions,
+        "score_per_1000m_mean": score / movement * 1000,
+    }
+
+
+def table(tmp_path, evals):
+    paths = []
+    for i, e in enumerate(evals):
+        p = tmp_path / f"{i}.json"
+        p.write_text(json.dumps(e))
+        paths.append(str(p))
+    out = subprocess.run([sys.executable, SCRIPT, *paths], check=True, capture_output=True, text=True)
+    rows = [line.split(" | ") for line in out.stdout.splitlines()[2:]]
+    return {r[0].lstrip("| "): [c.rstrip(" |") for c in r[1:]] for r in rows}, out.stderr
+
+
+def test_seeds_group_into_one_row_with_the_worst_seed_and_the_bars(tmp_path):
+    rows, err = table(
+        tmp_path,
+        [
+            evaluation("heuristic", 60.0, 12.0, 18.0),
+            evaluation("random", 0.0, 0.0, 9.0),
+            evaluation("runs/five-uav/maac-x-s1/policy.safetensors", 70.0, 10.0, 20.0),
+            evaluation("runs/five-uav/maac-x-s2/policy.safetensors", 50.0, 8.0, 36.0),
+            # The same policy as seed 1, evaluated under another name.
+            evaluation("runs/five-uav/maac-y-s1/policy.safetensors", 70.0, 10.0, 20.0),
+            # Not the paper's protocol: skipped.
+            evaluation("runs/five-uav/maac-z-s1/policy.safetensors", 1.0, 0.0, 0.0, steps=1000),
+        ],
+    )
+    assert list(rows) == ["maac-x", "planner", "random"]
+    seeds, score, _small, big, collisions, _per_km, worst, bars = rows["maac-x"]
+    assert seeds == "2"
+    assert score == "60.00 ± 14.14"
+    assert (big, collisions) == ("9.00 ± 1.41", "28.0 ± 11.3")
+    assert worst == "s2: 50.00, 8.00, 36.0"
+    # Score 60.00 equals the planner's; collisions 28 <= 30; big 9 >= 6.
+    assert bars == "big, collisions, Score"
+    assert "maac-y seed 1: the same evaluation as maac-x seed 1" in err
+    assert "not the paper's protocol" in err
+
+
+def test_a_seed_evaluated_twice_with_different_results_is_an_error(tmp_path):
+    evals = [
+        evaluation("a/maac-x-s1/policy.safetensors", 70.0, 10.0, 20.0),
+        evaluation("b/maac-x-s1/policy.safetensors", 71.0, 10.0, 20.0),
+    ]
+    paths = []
+    for i, e in enumerate(evals):
+        p = tmp_path / f"{i}.json"
+        p.write_text(json.dumps(e))
+        paths.append(str(p))
+    out = subprocess.run([sys.executable, SCRIPT, *paths], capture_output=True, text=True)
+    assert out.returncode != 0
+    assert "evaluated before with another Score" in out.stderr
