@@ -14,7 +14,8 @@
 //!
 //! Runs are grouped by [`run_label`]: the algorithm, for F-MAAC a
 //! dissimilarity layer other than the default, and the levers beyond the
-//! paper's protocol.
+//! paper's protocol; and by the episode budget where runs of one label
+//! differ in it ([`group_labels`]).
 
 use std::fmt::Write as _;
 use std::fs;
@@ -177,6 +178,22 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     label
 }
 
+/// The label each run is pooled under: its [`run_label`], followed by its
+/// episode budget (`10000ep`) where runs of that label were given different
+/// budgets, so a longer run of the same protocol is not pooled with
+/// shorter ones as a seed.
+pub fn group_labels(configs: &[&TrainConfig]) -> Vec<String> {
+    let base: Vec<String> = configs.iter().map(|c| run_label(c)).collect();
+    configs
+        .iter()
+        .zip(&base)
+        .map(|(c, l)| {
+            let mixed = configs.iter().zip(&base).any(|(o, ol)| ol == l && o.episodes != c.episodes);
+            if mixed { format!("{l} {}ep", c.episodes) } else { l.clone() }
+        })
+        .collect()
+}
+
 /// Trailing moving average over `window` values (shorter at the start).
 pub fn smooth(values: &[f64], window: usize) -> Vec<f64> {
     let w = window.max(1);
@@ -337,14 +354,15 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
         bail!("no run folders to compare");
     }
     let runs = dirs.iter().map(|d| Run::read(d)).collect::<Result<Vec<_>>>()?;
+    let run_labels = group_labels(&runs.iter().map(|r| &r.config).collect::<Vec<_>>());
     let mut labels: Vec<String> = Vec::new();
-    for r in &runs {
-        let l = run_label(&r.config);
-        if !labels.contains(&l) {
-            labels.push(l);
+    for l in &run_labels {
+        if !labels.contains(l) {
+            labels.push(l.clone());
         }
     }
-    let group = |l: &str| runs.iter().filter(|r| run_label(&r.config) == l).collect::<Vec<_>>();
+    let group =
+        |l: &str| runs.iter().zip(&run_labels).filter(|(_, rl)| rl.as_str() == l).map(|(r, _)| r).collect::<Vec<_>>();
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut files = Vec::new();
 
@@ -474,6 +492,20 @@ mod tests {
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1");
         c.init_actors = Some("stage1/policy.safetensors".into());
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init");
+    }
+
+    /// Runs of one protocol with different episode budgets are told apart
+    /// by the budget; runs with the same budget keep the plain label.
+    #[test]
+    fn different_budgets_of_one_protocol_are_not_pooled() {
+        let short = TrainConfig { episodes: 6000, ..TrainConfig::paper(Algo::Maac) };
+        let long = TrainConfig { episodes: 10_000, ..short.clone() };
+        let other = TrainConfig::paper(Algo::Fmaac);
+        assert_eq!(
+            group_labels(&[&short, &long, &short, &other]),
+            ["maac 6000ep", "maac 10000ep", "maac 6000ep", "fmaac"]
+        );
+        assert_eq!(group_labels(&[&short, &short]), ["maac", "maac"]);
     }
 
     #[test]

@@ -27,9 +27,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::stats::mean_std;
-use crate::train::config::TrainConfig;
 use crate::train::rollout::{Protocol, derive_seed};
-use crate::train::{EpisodeRecord, checkpoint::Checkpoint, new_learner};
+use crate::train::{EpisodeRecord, new_learner};
 
 /// Stream of [`derive_seed`] for the diagnostic's episodes and rollouts.
 const DIAGNOSE: u64 = 7;
@@ -121,17 +120,7 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
     if opts.episodes == 0 || opts.states_per_episode == 0 || opts.rollouts < 2 {
         bail!("diagnose needs at least 1 episode, 1 state per episode and 2 rollouts per state");
     }
-    let config_path = dir.join("config.json");
-    let text = std::fs::read_to_string(&config_path)
-        .with_context(|| format!("{} is not a run folder: cannot read {}", dir.display(), config_path.display()))?;
-    let cfg: TrainConfig =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", config_path.display()))?;
-    cfg.validate()?;
-    let ckpt_path = opts.checkpoint.clone().unwrap_or_else(|| dir.join("checkpoint.safetensors"));
-    let ckpt = Checkpoint::load(&ckpt_path)?;
-    if ckpt.fingerprint != cfg.fingerprint() {
-        bail!("the checkpoint {} belongs to another config than {}", ckpt_path.display(), config_path.display());
-    }
+    let (cfg, ckpt) = crate::train::export::open_checkpoint(dir, opts.checkpoint.as_deref())?;
     let mut learner = new_learner(&cfg, device)?;
     learner.restore(&ckpt.learner).context("the checkpoint does not fit this run's networks")?;
     let alpha = learner.entropy_weight().unwrap_or(0.0);

@@ -96,6 +96,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write the policy file of a checkpoint a run kept
+    /// (--keep-checkpoints-every), so its actors at that episode can be
+    /// evaluated (`trainer eval`, `trainer compare`) or watched.
+    Export {
+        /// The run folder (config.json).
+        run: std::path::PathBuf,
+        /// The checkpoint (RUN/checkpoints/episode-N.safetensors, or the
+        /// run's checkpoint.safetensors).
+        #[arg(long, value_name = "FILE")]
+        checkpoint: std::path::PathBuf,
+        /// Where to write the policy file (refused if it exists).
+        #[arg(long, value_name = "FILE")]
+        out: std::path::PathBuf,
+    },
     /// Summarise runs' training from their metrics.jsonl: episodes,
     /// updates, wall time, when they first delivered, and their last
     /// episodes' small and big cargo, collisions and reward (a markdown
@@ -122,7 +136,9 @@ struct TrainArgs {
     /// reference code) or `five-uav` (the protocol that first learned the
     /// 5-UAV scene here: a decision every 5 steps, team reward 0.5, 3-step
     /// targets, shared parameters, a learned temperature, 4500 episodes;
-    /// see docs/results).
+    /// see docs/results) or `five-uav-pairs` (the best 5-UAV protocol so
+    /// far: `five-uav` with --big-bonus 20, a collision charge of 60 from
+    /// episode 3000 grown over 1500, and 10 000 episodes).
     #[arg(long, value_enum, default_value_t = Preset::Paper)]
     preset: Preset,
     /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
@@ -318,6 +334,9 @@ enum Preset {
     Paper,
     /// `TrainConfig::five_uav`.
     FiveUav,
+    /// `TrainConfig::five_uav_pairs`: `five-uav` with the big-cargo bonus,
+    /// the late collision price of 60 and 10 000 episodes.
+    FiveUavPairs,
 }
 
 impl TrainArgs {
@@ -326,6 +345,7 @@ impl TrainArgs {
         let mut c = match self.preset {
             Preset::Paper => TrainConfig::paper(self.algo),
             Preset::FiveUav => TrainConfig::five_uav(self.algo),
+            Preset::FiveUavPairs => TrainConfig::five_uav_pairs(self.algo),
         };
         let mut env = self.env.resolve(self.episode_len)?;
         // Training scales observations (whatever a --config file says)
@@ -985,6 +1005,17 @@ fn main() -> Result<()> {
         Command::Inspect { policy } => {
             let file = io::read_policy(&policy)?;
             println!("{}", serde_json::to_string_pretty(&file.meta)?);
+        }
+        Command::Export { run, checkpoint, out } => {
+            let file = fmaac_trainer::train::export::export(&run, &checkpoint, &out, &burn::tensor::Device::flex())?;
+            println!(
+                "wrote {} ({}, seed {}, {} episodes, {} actor(s))",
+                out.display(),
+                file.meta.algorithm,
+                file.meta.seed,
+                file.meta.episodes,
+                file.actors.len()
+            );
         }
         Command::Summarize { runs, last, json } => {
             let rows = runs.iter().map(|r| fmaac_trainer::summarize::summarize(r, last)).collect::<Result<Vec<_>>>()?;

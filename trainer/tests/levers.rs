@@ -111,8 +111,8 @@ fn a_decision_period_is_recorded_and_evaluation_honours_it() {
 }
 
 /// A run that keeps checkpoints writes one every N episodes beside the
-/// latest, and the diagnostic reads a kept one in the units logged when it
-/// was taken.
+/// latest, the diagnostic reads a kept one in the units logged when it
+/// was taken, and `trainer export` turns one into a policy file.
 #[test]
 fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     let (d, _) = small_run("kept", |c| {
@@ -137,7 +137,7 @@ fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
         states_per_episode: 2,
         rollouts: 2,
         seed: 1,
-        checkpoint: Some(path),
+        checkpoint: Some(path.clone()),
     };
     let r = fmaac_trainer::diagnose::diagnose(&d, &opts, &Device::flex()).unwrap();
     assert_eq!(r.episodes_trained, 4);
@@ -147,5 +147,30 @@ fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     let latest = fmaac_trainer::diagnose::DiagnoseOptions { checkpoint: None, ..opts };
     let r = fmaac_trainer::diagnose::diagnose(&d, &latest, &Device::flex()).unwrap();
     assert_eq!((r.episodes_trained, r.collision_penalty), (6, 30.0));
+
+    // Exported, the kept checkpoint is a policy file of episode 4, whose
+    // actors differ from the run's last; the latest checkpoint exports the
+    // run's own policy file, actor for actor.
+    use fmaac_trainer::train::export::export;
+    let read = |p: &std::path::Path| fmaac_trainer::io::read_policy(p).unwrap();
+    let (early, last) = (d.join("early.safetensors"), d.join("last.safetensors"));
+    let file = export(&d, &path, &early, &Device::flex()).unwrap();
+    assert_eq!(read(&early), file);
+    let run = read(&d.join("policy.safetensors"));
+    assert_eq!((file.meta.episodes, run.meta.episodes), (4, 6));
+    assert_eq!((&file.meta.env, file.meta.decision_period), (&run.meta.env, run.meta.decision_period));
+    assert_ne!(file.actors, run.actors);
+    export(&d, &d.join("checkpoint.safetensors"), &last, &Device::flex()).unwrap();
+    assert_eq!(read(&last), run);
+    // An existing file is not replaced, and a checkpoint of another run is
+    // refused by name.
+    let before = std::fs::read(&early).unwrap();
+    let err = export(&d, &path, &early, &Device::flex()).unwrap_err().to_string();
+    assert!(err.contains("already exists"), "{err}");
+    assert_eq!(std::fs::read(&early).unwrap(), before);
+    let (other, _) = small_run("kept-other", |c| c.seed = 9);
+    let err = export(&other, &path, &d.join("x.safetensors"), &Device::flex()).unwrap_err().to_string();
+    assert!(err.contains("belongs to another config"), "{err}");
+    std::fs::remove_dir_all(&other).ok();
     std::fs::remove_dir_all(&d).ok();
 }

@@ -303,6 +303,25 @@ impl TrainConfig {
         c
     }
 
+    /// The best five-UAV protocol so far (docs/results, "Twice the price,
+    /// ten thousand episodes"): [`Self::five_uav`] with a training-only
+    /// bonus of 20 to both holders of a big cube on pairing and on
+    /// delivery, a collision charge of 60 more per contact grown from
+    /// episode 3000 over 1500 episodes, and 10 000 episodes (about 65
+    /// minutes for MAAC with three runs on two cores). Its MAAC runs carry
+    /// big cargo in pairs at the planner's Score or above, with 25-49
+    /// collisions per 3000 steps against the planner's 18.
+    pub fn five_uav_pairs(algo: Algo) -> Self {
+        Self {
+            episodes: 10_000,
+            big_bonus: 20.0,
+            collision_penalty: 60.0,
+            collision_penalty_from: 3000,
+            collision_penalty_ramp: 1500,
+            ..Self::five_uav(algo)
+        }
+    }
+
     /// The environment the rollouts play: `env`, with `train_max_small`.
     pub fn rollout_env(&self) -> EnvConfig {
         EnvConfig { max_small: self.train_max_small.unwrap_or(self.env.max_small), ..self.env.clone() }
@@ -566,6 +585,29 @@ mod tests {
         };
         assert!(h.shared && h.target_entropy == Some(1.0) && h.tau == 0.01);
         assert_eq!(MaacHyper { shared: false, target_entropy: None, tau: 0.001, ..h }, MaacHyper::fmaac());
+    }
+
+    /// The pairs preset is `five-uav` with exactly the four settings of the
+    /// documented runs (`--big-bonus 20 --collision-penalty 60
+    /// --collision-penalty-from 3000 --collision-penalty-ramp 1500
+    /// --episodes 10000`), and a valid config for every learner.
+    #[test]
+    fn the_pairs_preset_is_five_uav_with_the_bonus_and_the_late_price() {
+        for algo in [Algo::Maac, Algo::Fmaac, Algo::Mappo, Algo::Ddpg] {
+            let c = TrainConfig::five_uav_pairs(algo);
+            c.validate().unwrap();
+            let flags = TrainConfig {
+                episodes: 10_000,
+                big_bonus: 20.0,
+                collision_penalty: 60.0,
+                collision_penalty_from: 3000,
+                collision_penalty_ramp: 1500,
+                ..TrainConfig::five_uav(algo)
+            };
+            assert_eq!(c, flags, "{}", algo.name());
+            assert_eq!(c.protocol_at(2999).collision_penalty, 0.0);
+            assert_eq!(c.protocol_at(4500).collision_penalty, 60.0);
+        }
     }
 
     #[test]

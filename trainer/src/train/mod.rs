@@ -10,6 +10,7 @@
 
 pub mod checkpoint;
 pub mod config;
+pub mod export;
 pub mod many;
 mod on_policy;
 pub mod rollout;
