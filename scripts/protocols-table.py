@@ -7,8 +7,8 @@ A protocol is a run's directory name without its `-sN` seed suffix
 (`maac-big20-crash60at3000-s2` -> `maac-big20-crash60at3000`); the same run
 evaluated in several folders counts once, and so does a run evaluated under
 two names (the same Score, movement and collisions to the last digit): it
-is kept under the alphabetically first. The last column says which of issue
-15's bars the protocol's means meet: big cargo >= 6, collisions <= 30, Score
+is kept under the alphabetically first. The last column says which of the
+five-UAV task's bars the protocol's means meet: big cargo >= 6, collisions <= 30, Score
 >= the planner's. Only evaluations of the paper's
 protocol on the default scene are read (greedy, 100 episodes x 3000 steps,
 seeds 0-99, 5 UAVs); anything else is skipped with a note on stderr. The
