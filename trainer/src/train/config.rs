@@ -587,7 +587,7 @@ mod tests {
         assert_eq!(MaacHyper { shared: false, target_entropy: None, tau: 0.001, ..h }, MaacHyper::fmaac());
     }
 
-    /// The pairs preset is `five-uav` with exactly the four settings of the
+    /// The pairs preset is `five-uav` with exactly the five settings of the
     /// documented runs (`--big-bonus 20 --collision-penalty 60
     /// --collision-penalty-from 3000 --collision-penalty-ramp 1500
     /// --episodes 10000`), and a valid config for every learner.
