@@ -14,6 +14,7 @@ pub mod snapshot;
 pub mod soft_update;
 pub mod temperature;
 
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::Action;
 
@@ -49,9 +50,48 @@ pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 /// process, so two runs initialising at once (`train --seeds --jobs`, or
 /// tests side by side) would interleave their draws, and neither run would
 /// be reproducible from its seed.
-pub fn seeded<T>(device: &burn::tensor::Device, seed: u64, init: impl FnOnce() -> T) -> T {
+///
+/// burn's own layers (`LinearConfig::init`) draw lazily, at their first
+/// use, which would be after the lock is gone; every parameter is drawn
+/// here instead, in the order `Module::valid` (the learners' first use,
+/// making the target networks) visits them, so a run alone in its process
+/// draws exactly what it drew before.
+pub fn seeded<M: Module>(device: &burn::tensor::Device, seed: u64, init: impl FnOnce() -> M) -> M {
     static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _one_at_a_time = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     device.seed(seed);
-    init()
+    let module = init();
+    module.visit(&mut DrawNow);
+    module
+}
+
+/// Draws every lazy parameter it visits.
+struct DrawNow;
+
+impl ModuleVisitor for DrawNow {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        param.base();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::nn::LinearConfig;
+    use burn::tensor::Device;
+
+    use super::to_vec;
+
+    /// A burn layer made under `seeded` keeps its seed's draws even when
+    /// another run reseeds the generator before the layer is first used.
+    #[test]
+    fn seeded_draws_lazy_layers_before_letting_go() {
+        let device = Device::flex();
+        let linear = || LinearConfig::new(4, 3).init(&device);
+        let alone = to_vec(super::seeded(&device, 3, linear).weight.val());
+        let raced = super::seeded(&device, 3, linear);
+        device.seed(99);
+        let _other_run = linear().weight.val();
+        assert!(raced.weight.is_initialized());
+        assert_eq!(to_vec(raced.weight.val()), alone);
+    }
 }
