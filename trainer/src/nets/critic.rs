@@ -182,9 +182,28 @@ impl AttentionCritic {
 /// - output: `[agents, batch, h]`
 fn dissimilarity_values(dv: &AgentLinear, weights: Tensor<3>, se: Tensor<3>) -> Tensor<3> {
     let [n, b, h] = se.dims();
+    if dv.agents() == 1 && n > 1 {
+        return shared_dissimilarity_values(dv, weights, se);
+    }
     let dij = weights.permute([1, 0, 2]).reshape([n, b, n, 1]);
     let se_j = se.swap_dims(0, 1).reshape([1, b, n, h]);
     dv.forward((dij * se_j).reshape([n, b, n * h]))
+}
+
+/// [`dissimilarity_values`] when every agent shares one DV layer: its j-th
+/// input block W_j then multiplies SE_j for every agent i alike, so
+/// `DV_i = sum_j d_ij (SE_j W_j) + b` makes the N products SE_j W_j once
+/// and mixes them by the d_ij: N times fewer multiplications than the
+/// concatenations, and no `[i, batch, j x h]` tensor. The same function;
+/// the floating-point sums run in another order.
+fn shared_dissimilarity_values(dv: &AgentLinear, weights: Tensor<3>, se: Tensor<3>) -> Tensor<3> {
+    let [n, _, h] = se.dims();
+    let per_block = se.matmul(dv.weight.val().reshape([n, h, h]));
+    let mixed = weights.matmul(per_block.swap_dims(0, 1)).swap_dims(0, 1);
+    match &dv.bias {
+        Some(bias) => mixed + bias.val(),
+        None => mixed,
+    }
 }
 
 /// MAAC's attention regulariser: per agent i and head, the mean square of
@@ -236,16 +255,24 @@ mod tests {
     }
 
     /// The batched DV layer against eq. 16 written out for each agent:
-    /// the concatenation of d_ij SE_j over j, then agent i's Linear.
+    /// the concatenation of d_ij SE_j over j, then agent i's Linear (its
+    /// own, or the one all share).
     #[test]
     fn dv_is_each_agents_linear_over_its_weighted_concatenation() {
+        for own in [3, 1] {
+            dv_matches_eq_16(own);
+        }
+    }
+
+    fn dv_matches_eq_16(own: usize) {
         let device = Device::flex();
         device.seed(4);
         let (n, b, h) = (3, 4, 5);
-        let dv = AgentLinear::init(n, n * h, h, n * h, true, &device);
+        let dv = AgentLinear::init(own, n * h, h, n * h, true, &device);
         let w = Tensor::<3>::random([b, n, n], Distribution::Uniform(0.0, 1.0), &device);
         let se = Tensor::<3>::random([n, b, h], Distribution::Normal(0.0, 1.0), &device);
         let got = dissimilarity_values(&dv, w.clone(), se.clone()).into_data().try_to_vec::<f32>().unwrap();
+        assert_eq!(got.len(), n * b * h);
         for i in 0..n {
             let parts: Vec<Tensor<2>> = (0..n)
                 .map(|j| {
@@ -253,12 +280,13 @@ mod tests {
                     se.clone().narrow(0, j, 1).reshape([b, h]) * dij
                 })
                 .collect();
-            let weight = dv.weight.val().narrow(0, i, 1).reshape([n * h, h]);
-            let bias = dv.bias.as_ref().unwrap().val().narrow(0, i, 1).reshape([1, h]);
+            let layer = i.min(own - 1);
+            let weight = dv.weight.val().narrow(0, layer, 1).reshape([n * h, h]);
+            let bias = dv.bias.as_ref().unwrap().val().narrow(0, layer, 1).reshape([1, h]);
             let want = (Tensor::cat(parts, 1).matmul(weight) + bias).into_data().try_to_vec::<f32>().unwrap();
             for (k, want) in want.iter().enumerate() {
                 let got = got[i * b * h + k];
-                assert!((got - want).abs() < 1e-5, "agent {i}, element {k}: {got} vs {want}");
+                assert!((got - want).abs() < 1e-5, "{own} layers, agent {i}, element {k}: {got} vs {want}");
             }
         }
     }
