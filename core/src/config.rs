@@ -93,6 +93,16 @@ pub struct EnvConfig {
     /// out of the JSON when off.
     #[serde(skip_serializing_if = "is_false")]
     pub assigned_targets: bool,
+    /// **Deviation**, off by default (a training lever): the two holders of
+    /// a big cube are paid the driving reward for the cube's approach to
+    /// its destination (the cube hangs at the pair's midpoint), not each
+    /// for its own. The paper pays each holder for closing on the same pad
+    /// point from about a metre apart, which draws the pair into each other
+    /// on the way; with this on, flying side by side pays as much as
+    /// converging. It changes only rewards, not what the actors read. Left
+    /// out of the JSON when off.
+    #[serde(skip_serializing_if = "is_false")]
+    pub pair_drives_cube: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -115,6 +125,7 @@ impl Default for EnvConfig {
             lone_holder_waits: false,
             partner_call: false,
             assigned_targets: false,
+            pair_drives_cube: false,
         }
     }
 }
@@ -263,13 +274,20 @@ impl EnvConfig {
     }
 
     /// The same scene under the paper's rules: without the training
-    /// levers (`lone_holder_waits`, `partner_call`, `assigned_targets`).
+    /// levers (`lone_holder_waits`, `partner_call`, `assigned_targets`,
+    /// `pair_drives_cube`).
     /// Evaluations score every policy on it, so the planner and random
     /// play read the paper's observations; a policy file trained with a
     /// lever that changes what its actors read turns it back on for them
     /// ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
     pub fn paper_rules(&self) -> Self {
-        Self { lone_holder_waits: false, partner_call: false, assigned_targets: false, ..self.clone() }
+        Self {
+            lone_holder_waits: false,
+            partner_call: false,
+            assigned_targets: false,
+            pair_drives_cube: false,
+            ..self.clone()
+        }
     }
 
     /// Whether a training lever makes the RADAR's destination slot show the
@@ -292,7 +310,7 @@ mod tests {
     #[test]
     fn the_training_levers_are_written_only_when_on() {
         let off = serde_json::to_string(&EnvConfig::default()).unwrap();
-        for name in ["lone_holder_waits", "partner_call", "assigned_targets"] {
+        for name in ["lone_holder_waits", "partner_call", "assigned_targets", "pair_drives_cube"] {
             assert!(!off.contains(name), "{off}");
         }
         assert_eq!(EnvConfig::from_json(&off).unwrap(), EnvConfig::default());
@@ -300,6 +318,7 @@ mod tests {
             (EnvConfig { lone_holder_waits: true, ..EnvConfig::default() }, "lone_holder_waits"),
             (EnvConfig { partner_call: true, ..EnvConfig::default() }, "partner_call"),
             (EnvConfig { assigned_targets: true, ..EnvConfig::default() }, "assigned_targets"),
+            (EnvConfig { pair_drives_cube: true, ..EnvConfig::default() }, "pair_drives_cube"),
         ] {
             let text = serde_json::to_string(&on).unwrap();
             assert!(text.contains(&alloc::format!("\"{name}\":true")), "{text}");

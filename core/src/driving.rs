@@ -5,14 +5,16 @@
 //! the distance is measured after this step's move, so the reward pays for
 //! this step's motion; and when the target changes (pick-up, delivery, drop,
 //! another cargo becoming nearer) the step pays nothing and `d_prev`
-//! restarts, so no spurious jump is paid. Three training levers, all off by
+//! restarts, so no spurious jump is paid. Four training levers, all off by
 //! default, change the targets ([`Rule`]): with
 //! [`EnvConfig::lone_holder_waits`] a big cube's lone first holder is drawn
 //! to the cube, not its destination, until a partner joins; with
 //! [`EnvConfig::partner_call`] the free UAV nearest to such a cube is drawn
 //! to it, whatever cargo is nearer; with [`EnvConfig::assigned_targets`]
 //! each cube that wants a UAV draws one free UAV, matched greedily nearest
-//! pair first, and the free UAVs left over have no target.
+//! pair first, and the free UAVs left over have no target; with
+//! [`EnvConfig::pair_drives_cube`] the two holders of a big cube are paid
+//! for the cube's distance to the destination, not their own.
 
 use alloc::vec::Vec;
 
@@ -31,6 +33,8 @@ pub struct Rule {
     pub partner_call: bool,
     /// [`EnvConfig::assigned_targets`].
     pub assigned: bool,
+    /// [`EnvConfig::pair_drives_cube`].
+    pub pair_drives_cube: bool,
 }
 
 impl Rule {
@@ -40,6 +44,7 @@ impl Rule {
             lone_holder_waits: cfg.lone_holder_waits,
             partner_call: cfg.partner_call,
             assigned: cfg.assigned_targets,
+            pair_drives_cube: cfg.pair_drives_cube,
         }
     }
 
@@ -187,10 +192,30 @@ fn assigned_cube(world: &World, u: usize) -> Option<(TargetKey, Vec3)> {
     }
 }
 
+/// What the driving reward measures for UAV `u`: its target, whether the
+/// distance is the pair's cube's (under [`Rule::pair_drives_cube`]) rather
+/// than the UAV's own, and that distance. The flag is part of the target's
+/// identity, so pairing restarts `d_prev` instead of paying the jump from
+/// the holder's distance to the cube's.
+fn measured(world: &World, u: usize, rule: Rule) -> Option<(TargetKey, bool, Real)> {
+    let (key, point) = target_of(world, u, rule)?;
+    let pair_cube = if rule.pair_drives_cube && key.role == Role::Deliver {
+        world
+            .cargo_index(key.cargo)
+            .map(|i| &world.cargo[i])
+            .filter(|c| matches!(c.carrier, Carrier::Pair(..)))
+            .map(|c| c.position)
+    } else {
+        None
+    };
+    let from = pair_cube.unwrap_or(world.uavs[u].position);
+    Some((key, pair_cube.is_some(), distance(from, point)))
+}
+
 /// Per-UAV memory of the previous target and distance.
 #[derive(Clone, Debug, Default)]
 pub struct DrivingReward {
-    previous: Vec<Option<(TargetKey, Real)>>,
+    previous: Vec<Option<(TargetKey, bool, Real)>>,
     rule: Rule,
 }
 
@@ -200,7 +225,7 @@ impl DrivingReward {
         self.rule = rule;
         self.previous.clear();
         for u in 0..world.uavs.len() {
-            self.previous.push(target_of(world, u, rule).map(|(k, p)| (k, distance(world.uavs[u].position, p))));
+            self.previous.push(measured(world, u, rule));
         }
     }
 
@@ -208,9 +233,9 @@ impl DrivingReward {
     /// targets.
     pub fn step(&mut self, world: &World, rewards: &mut [Real]) {
         for (u, prev) in self.previous.iter_mut().enumerate() {
-            let now = target_of(world, u, self.rule).map(|(k, p)| (k, distance(world.uavs[u].position, p)));
-            if let (Some((k0, d0)), Some((k1, d1))) = (*prev, now)
-                && k0 == k1
+            let now = measured(world, u, self.rule);
+            if let (Some((k0, c0, d0)), Some((k1, c1, d1))) = (*prev, now)
+                && (k0, c0) == (k1, c1)
             {
                 rewards[u] += DRIVING_GAIN * (d0 - d1);
             }

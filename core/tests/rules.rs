@@ -531,6 +531,40 @@ fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
     }
 }
 
+/// `pair_drives_cube`: once paired, both holders are paid for the cube's
+/// approach to its destination, so a step in which UAV 1 alone flies
+/// toward the destination pays the two the same (half the approach of the
+/// cube, which hangs at their midpoint); under the paper's rule UAV 1 is
+/// paid for its own approach and the hovering UAV 0 for nothing.
+#[test]
+fn a_pair_is_paid_for_its_cubes_approach_when_the_option_is_on() {
+    for on in [false, true] {
+        let cfg = EnvConfig { num_agents: 2, num_buildings: 0, pair_drives_cube: on, ..EnvConfig::default() };
+        let mut env = Env::new(cfg).unwrap();
+        env.reset(3);
+        pair_up(&mut env);
+        let id = env.world().uavs[0].holding.unwrap().cargo;
+        let cube = |env: &Env| *env.world().cargo.iter().find(|c| c.id == id).unwrap();
+        let at = |env: &Env| (cube(env).position, env.world().uavs[0].position, env.world().uavs[1].position);
+        let dest = cube(&env).destination;
+        // One settling step: the holders rise to the carrying height.
+        step(&mut env, &[H, H]);
+        let (c0, p0, q0) = at(&env);
+        let (r, ev) = step(&mut env, &[H, heading(q0, dest)]);
+        assert!(ev.is_empty(), "{ev:?}");
+        let (c1, p1, q1) = at(&env);
+        let paid = |a: Vec3, b: Vec3| 0.5 * (distance(a, dest) - distance(b, dest));
+        let expect = if on { [paid(c0, c1), paid(c0, c1)] } else { [paid(p0, p1), paid(q0, q1)] };
+        for u in 0..2 {
+            assert!((r[u] - expect[u]).abs() < 1e-6, "on {on}, UAV {u}: {} vs {}", r[u], expect[u]);
+        }
+        assert!(expect[1] > 0.0, "on {on}: UAV 1 flew toward the destination");
+        if on {
+            assert!(c1 != c0, "the cube follows the pair's midpoint");
+        }
+    }
+}
+
 /// `partner_call`: UAV 0 holds the big cube alone; UAV 1, the free UAV
 /// nearest to it, is called though the small cube is nearer to it, and
 /// UAV 2 (further from the big cube) keeps its pick-up. The RADAR's last

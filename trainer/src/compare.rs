@@ -164,6 +164,7 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     lever(cfg.env.lone_holder_waits, "wait".into());
     lever(cfg.env.partner_call, "call".into());
     lever(cfg.env.assigned_targets, "assign".into());
+    lever(cfg.env.pair_drives_cube, "pairdrive".into());
     if let Some(n) = cfg.train_max_small {
         lever(true, format!("small{n}"));
     }

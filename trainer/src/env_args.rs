@@ -46,6 +46,12 @@ pub struct EnvArgs {
     /// see `EnvConfig::assigned_targets`).
     #[arg(long)]
     pub assigned_targets: bool,
+    /// Pay the two holders of a big cube the driving reward for the cube's
+    /// approach to its destination, not each for its own, so a pair is not
+    /// drawn together on the way (a deviation from the paper's rewards; see
+    /// `EnvConfig::pair_drives_cube`).
+    #[arg(long)]
+    pub pair_drives_cube: bool,
 }
 
 impl EnvArgs {
@@ -81,6 +87,9 @@ impl EnvArgs {
         }
         if self.assigned_targets {
             cfg.assigned_targets = true;
+        }
+        if self.pair_drives_cube {
+            cfg.pair_drives_cube = true;
         }
         cfg.validate().context("invalid environment config")?;
         Ok(cfg)

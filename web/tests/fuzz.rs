@@ -24,6 +24,7 @@ const NAMES: [&str; 14] = [
     "lone_holder_waits",
     "partner_call",
     "assigned_targets",
+    "pair_drives_cube",
     "speed",
 ];
 
