@@ -30,6 +30,9 @@
 //! - optionally, each cube that wants a UAV draws one free UAV, matched
 //!   nearest pair first, and the RADAR's destination slot shows each UAV
 //!   its target; off by default ([`EnvConfig::assigned_targets`]);
+//! - optionally, a big cube's two holders are paid for the cube's approach
+//!   to its destination, not their own; off by default
+//!   ([`EnvConfig::pair_drives_cube`]);
 //! - the driving reward pays for this step's motion and restarts when the
 //!   target changes ([`driving`]);
 //! - RADAR lists other UAVs nearest first, and compares each cargo kind's
