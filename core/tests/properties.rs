@@ -18,10 +18,21 @@ fn config() -> impl Strategy<Value = EnvConfig> {
         any::<bool>(),
         proptest::option::of(0.0f32..3.0),
         any::<bool>(),
-        (any::<bool>(), any::<bool>(), any::<bool>()),
+        (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()),
     )
         .prop_map(
-            |(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff, (waits, call, assigned))| {
+            |(
+                agents,
+                map,
+                buildings,
+                (small, big),
+                len,
+                slots,
+                scaled,
+                arena,
+                cutoff,
+                (waits, call, assigned, pair),
+            )| {
                 EnvConfig {
                     num_agents: agents,
                     map_size: map,
@@ -36,6 +47,7 @@ fn config() -> impl Strategy<Value = EnvConfig> {
                     lone_holder_waits: waits,
                     partner_call: call,
                     assigned_targets: assigned,
+                    pair_drives_cube: pair,
                 }
             },
         )
