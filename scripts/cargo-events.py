@@ -5,7 +5,7 @@ episode (greedy, seeds 0..N-1, the policy's decision period), so a run that
 carries little big cargo shows where the chain breaks. Contacts between
 UAVs are also counted by where they begin (within 2.5 m of the small hub,
 of the big hub, or elsewhere) and by what the two UAVs hold, so a policy
-that crowds a hub shows it.
+that crowds a hub shows it; contacts with buildings by what the UAV holds.
 
     scripts/cargo-events.py runs/five-uav/maac-all-s1/policy.safetensors [--episodes 5]
     scripts/cargo-events.py planner
@@ -24,6 +24,12 @@ HELD = ("none", "small", "big")
 NEAR_HUB = 2.5  # metres
 
 
+def held_by(obs: np.ndarray, u: int, layout: dict) -> str:
+    """What UAV u holds, read from its INS cargo one-hot."""
+    ins = layout["ins"][0]
+    return HELD[int(np.argmax(obs[u, ins + 6 : ins + 9]))]
+
+
 def place_of_contact(obs: np.ndarray, u: int, j: int, layout: dict, metres: float) -> tuple[str, str]:
     """Where a contact between UAVs u and j begins, and what they hold, read
     from their observations: INS position and cargo one-hot, RADAR hub
@@ -33,7 +39,7 @@ def place_of_contact(obs: np.ndarray, u: int, j: int, layout: dict, metres: floa
     big_hub, small_hub = obs[u, radar : radar + 3], obs[u, radar + 3 : radar + 6]
     near = lambda hub: min(metres * np.linalg.norm(obs[x, ins : ins + 3] - hub) for x in (u, j)) < NEAR_HUB
     where = "small hub" if near(small_hub) else "big hub" if near(big_hub) else "elsewhere"
-    held = "-".join(sorted(HELD[int(np.argmax(obs[x, ins + 6 : ins + 9]))] for x in (u, j)))
+    held = "-".join(sorted(held_by(obs, x, layout) for x in (u, j)))
     return where, held
 
 
@@ -53,6 +59,7 @@ def main() -> None:
     metres = 0.5 * resolved["map_size"] if resolved["obs_scaling"] == "scaled" else 1.0
     counts: collections.Counter[str] = collections.Counter()
     places: collections.Counter[tuple[str, str]] = collections.Counter()
+    buildings: collections.Counter[str] = collections.Counter()
     for seed in range(args.episodes):
         env = fmaac.Env(config)
         obs = env.reset(seed)
@@ -67,6 +74,8 @@ def main() -> None:
                     kind += "_uav" if "uav" in e["with"] else "_building"
                     if "uav" in e["with"]:
                         places[place_of_contact(obs, e["uav"], e["with"]["uav"], env.layout, metres)] += 1
+                    else:
+                        buildings[held_by(obs, e["uav"], env.layout)] += 1
                 counts[kind] += 1
     print(f"{args.policy}: per episode of {args.steps} steps, mean of {args.episodes}")
     for kind, n in sorted(counts.items()):
@@ -79,6 +88,10 @@ def main() -> None:
         print("  UAV contacts by place and what the two hold (each counted per UAV, as collision_uav):")
         for (where, held), n in places.most_common():
             print(f"    {where:10} {held:12} {n / args.episodes:8.2f}")
+    if buildings:
+        print("  building contacts by what the UAV holds:")
+        for held, n in buildings.most_common():
+            print(f"    {held:23} {n / args.episodes:8.2f}")
 
 
 if __name__ == "__main__":
