@@ -6,7 +6,7 @@
 //! this step's motion; and when the target changes (pick-up, delivery, drop,
 //! another cargo becoming nearer) the step pays nothing and `d_prev`
 //! restarts, so no spurious jump is paid. Four training levers, all off by
-//! default, change the targets ([`Rule`]): with
+//! default, change what it measures ([`Rule`]): with
 //! [`EnvConfig::lone_holder_waits`] a big cube's lone first holder is drawn
 //! to the cube, not its destination, until a partner joins; with
 //! [`EnvConfig::partner_call`] the free UAV nearest to such a cube is drawn
