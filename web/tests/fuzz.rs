@@ -10,7 +10,7 @@ use fmaac_web::{Playground, scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-const NAMES: [&str; 15] = [
+const NAMES: &[&str] = &[
     "num_agents",
     "map_size",
     "num_buildings",
