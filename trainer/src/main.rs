@@ -110,6 +110,12 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         out: std::path::PathBuf,
     },
+    /// Choose a run's checkpoint on validation episodes: evaluate every
+    /// checkpoint it kept (--keep-checkpoints-every) and its latest, greedily,
+    /// on episodes far from the paper's test seeds, and write the policy file
+    /// of the one with the highest Score (within --max-collisions), so the
+    /// paper's protocol can then test it without having chosen it.
+    Select(SelectArgs),
     /// Summarise runs' training from their metrics.jsonl: episodes,
     /// updates, wall time, when they first delivered, and their last
     /// episodes' small and big cargo, collisions and reward (a markdown
@@ -586,6 +592,42 @@ struct EvalArgs {
     env: EnvArgs,
 }
 
+#[derive(clap::Args, Debug)]
+struct SelectArgs {
+    /// The run folder (config.json, checkpoints/, checkpoint.safetensors).
+    run: std::path::PathBuf,
+    /// Where to write the chosen checkpoint's policy file (refused if it
+    /// exists).
+    #[arg(long, value_name = "FILE")]
+    out: std::path::PathBuf,
+    /// Only checkpoints whose mean collisions per validation episode are at
+    /// most this may be chosen; if none is, the one with the fewest is,
+    /// and the table says so [default: any].
+    #[arg(long, value_name = "C")]
+    max_collisions: Option<f64>,
+    /// Leave out checkpoints of fewer training episodes.
+    #[arg(long, value_name = "EPISODE", default_value_t = 0)]
+    from_episode: u64,
+    /// Validation episodes per checkpoint.
+    #[arg(long, default_value_t = 100)]
+    episodes: usize,
+    /// Steps per validation episode.
+    #[arg(long, default_value_t = 3000)]
+    steps: u32,
+    /// Seed of the first validation episode (the paper's test episodes are
+    /// seeds 0-99).
+    #[arg(long, default_value_t = fmaac_trainer::train::select::VALIDATION_SEED)]
+    seed: u64,
+    /// Print the selection as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// No progress on stderr.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    env: EnvArgs,
+}
+
 /// How `compare` and `experiment` smooth and evaluate.
 #[derive(clap::Args, Debug)]
 struct CompareFlags {
@@ -1016,6 +1058,28 @@ fn main() -> Result<()> {
                 file.meta.episodes,
                 file.actors.len()
             );
+        }
+        Command::Select(a) => {
+            if a.out.exists() {
+                anyhow::bail!("{} already exists; choose another --out or remove it first", a.out.display());
+            }
+            let base = a.env.resolve(Some(a.steps))?;
+            let opts = fmaac_trainer::train::select::SelectOptions {
+                episodes: a.episodes,
+                seed: a.seed,
+                max_collisions: a.max_collisions,
+                from_episode: a.from_episode,
+                quiet: a.quiet,
+            };
+            let (selection, file) =
+                fmaac_trainer::train::select::select(&a.run, &base, &opts, &burn::tensor::Device::flex())?;
+            io::write_policy(&a.out, &file)?;
+            if a.json {
+                println!("{}", serde_json::to_string_pretty(&selection)?);
+            } else {
+                print!("{}", selection.to_markdown());
+                println!("\nwrote {} (episode {})", a.out.display(), selection.candidates[selection.chosen].episodes);
+            }
         }
         Command::Summarize { runs, last, json } => {
             let rows = runs.iter().map(|r| fmaac_trainer::summarize::summarize(r, last)).collect::<Result<Vec<_>>>()?;

@@ -174,3 +174,50 @@ fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     std::fs::remove_dir_all(&other).ok();
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// `trainer select` evaluates every kept checkpoint and the latest once
+/// each, on the validation episodes it is given, chooses by its rule, and
+/// returns the chosen checkpoint's own policy file.
+#[test]
+fn select_chooses_among_the_kept_checkpoints_on_validation_episodes() {
+    use fmaac_trainer::train::select::{SelectOptions, checkpoint_files, choose, select};
+    let (d, _) = small_run("select", |c| (c.episodes, c.keep_checkpoints_every) = (6, 2));
+    // Kept at 2, 4 and 6; the latest (6) is evaluated once.
+    assert_eq!(checkpoint_files(&d).unwrap().len(), 4);
+    let base = EnvConfig { num_agents: 3, episode_len: 150, ..EnvConfig::default() };
+    let opts = SelectOptions { episodes: 2, seed: 1_000_000, max_collisions: None, from_episode: 0, quiet: true };
+    let (s, file) = select(&d, &base, &opts, &Device::flex()).unwrap();
+    assert_eq!(s.candidates.iter().map(|c| c.episodes).collect::<Vec<_>>(), [2, 4, 6]);
+    let means: Vec<_> = s.candidates.iter().map(|c| c.means.clone()).collect();
+    assert_eq!(Some((s.chosen, s.within_cap)), choose(&means, None));
+    let chosen = &s.candidates[s.chosen];
+    let exported = fmaac_trainer::train::export::policy_of(&d, &chosen.checkpoint, &Device::flex()).unwrap();
+    assert_eq!(file, exported);
+    assert_eq!(file.meta.episodes, chosen.episodes);
+    // Each candidate's means are its own evaluation on those episodes.
+    let policy = LoadedPolicy::Neural("c".into(), Box::new(exported));
+    let env = policy.adapt(base.clone()).unwrap();
+    let again = eval::evaluate(&env, &policy, ActMode::Greedy, 2, 1_000_000, true).unwrap();
+    assert_eq!(again.means, chosen.means);
+
+    // A cap no checkpoint meets takes the fewest collisions and says so;
+    // --from-episode leaves the early ones out.
+    let strict = SelectOptions { max_collisions: Some(-0.0), from_episode: 4, ..opts.clone() };
+    let (s, _) = select(&d, &base, &strict, &Device::flex()).unwrap();
+    assert_eq!(s.candidates.iter().map(|c| c.episodes).collect::<Vec<_>>(), [4, 6]);
+    let none_within = s.candidates.iter().all(|c| c.means.collisions_mean > 0.0);
+    assert_eq!(s.within_cap, !none_within);
+    assert!(s.to_markdown().contains("chosen"));
+
+    // Bad input is refused with its reason.
+    let err = |o: &SelectOptions| select(&d, &base, o, &Device::flex()).unwrap_err().to_string();
+    assert!(err(&SelectOptions { from_episode: 7, ..opts.clone() }).contains("no checkpoint of at least 7"));
+    assert!(err(&SelectOptions { max_collisions: Some(-1.0), ..opts.clone() }).contains("--max-collisions"));
+    assert!(err(&SelectOptions { episodes: 0, ..opts.clone() }).contains("--episodes"));
+    let empty = std::env::temp_dir().join(format!("fmaac-select-empty-{}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = select(&empty, &base, &opts, &Device::flex()).unwrap_err().to_string();
+    assert!(e.contains("no checkpoints"), "{e}");
+    std::fs::remove_dir_all(&empty).ok();
+    std::fs::remove_dir_all(&d).ok();
+}

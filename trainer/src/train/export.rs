@@ -44,6 +44,13 @@ pub fn export(dir: &Path, checkpoint: &Path, out: &Path, device: &Device) -> Res
     if out.exists() {
         bail!("{} already exists; choose another --out or remove it first", out.display());
     }
+    let file = policy_of(dir, checkpoint, device)?;
+    crate::io::write_policy(out, &file)?;
+    Ok(file)
+}
+
+/// The policy file of the run's `checkpoint`, in memory.
+pub fn policy_of(dir: &Path, checkpoint: &Path, device: &Device) -> Result<PolicyFile> {
     let (cfg, ckpt) = open_checkpoint(dir, Some(checkpoint))?;
     let actors = if cfg.algo.is_on_policy() {
         let mut ppo = super::new_ppo(&cfg, device)?;
@@ -54,7 +61,5 @@ pub fn export(dir: &Path, checkpoint: &Path, out: &Path, device: &Device) -> Res
         learner.restore(&ckpt.learner).context("the checkpoint does not fit this run's networks")?;
         learner.export_actors()?
     };
-    let file = policy_file(&cfg, actors, ckpt.progress.episodes)?;
-    crate::io::write_policy(out, &file)?;
-    Ok(file)
+    policy_file(&cfg, actors, ckpt.progress.episodes)
 }

@@ -15,6 +15,7 @@ pub mod many;
 mod on_policy;
 pub mod rollout;
 mod run;
+pub mod select;
 
 pub use config::{Algo, Hyper, TrainConfig};
 pub use on_policy::new_ppo;

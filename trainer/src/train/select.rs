@@ -1,0 +1,242 @@
+//! `trainer select`: choose a run's checkpoint on validation episodes.
+//!
+//! Along one five-UAV run the greedy Score and collisions of the kept
+//! checkpoints rise and fall together by as much as protocols differ
+//! (docs/results), so the last checkpoint is partly where the run happened
+//! to stop. Model selection on held-out data is the usual answer: every
+//! checkpoint the run kept (`--keep-checkpoints-every`) and its latest one
+//! are evaluated greedily on validation episodes, whose seeds default to
+//! [`VALIDATION_SEED`] on, far from the paper's test seeds 0-99, and the
+//! rule in [`choose`] picks one. The paper's protocol is then run on the
+//! chosen file as on any other, so the test episodes play no part in the
+//! choice.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use burn::tensor::Device;
+use fmaac_core::policy_file::EvalSummary;
+use fmaac_core::{ActMode, EnvConfig, PolicyFile};
+use serde::Serialize;
+
+use super::export::policy_of;
+use super::run::CHECKPOINT;
+use crate::eval::{self, LoadedPolicy};
+
+/// The first validation seed: a million, far from the paper's 0-99 and
+/// from the seeds training episodes use.
+pub const VALIDATION_SEED: u64 = 1_000_000;
+
+/// How to evaluate and choose.
+#[derive(Clone, Debug)]
+pub struct SelectOptions {
+    /// Validation episodes per checkpoint.
+    pub episodes: usize,
+    /// Seed of the first validation episode.
+    pub seed: u64,
+    /// The highest mean collisions per episode a choice may have (None:
+    /// any).
+    pub max_collisions: Option<f64>,
+    /// Checkpoints of fewer training episodes are not considered.
+    pub from_episode: u64,
+    /// No progress lines on stderr.
+    pub quiet: bool,
+}
+
+/// One checkpoint and how it played on the validation episodes.
+#[derive(Clone, Debug, Serialize)]
+pub struct Candidate {
+    /// The checkpoint file.
+    pub checkpoint: PathBuf,
+    /// Training episodes it had seen.
+    pub episodes: u64,
+    /// Its greedy means on the validation episodes.
+    pub means: EvalSummary,
+}
+
+/// What `select` evaluated and which checkpoint it chose.
+#[derive(Clone, Debug, Serialize)]
+pub struct Selection {
+    /// The run folder.
+    pub run: PathBuf,
+    /// Seed of the first validation episode.
+    pub seed: u64,
+    /// The scene the checkpoints were evaluated on.
+    pub env: EnvConfig,
+    /// The collision cap of the rule.
+    pub max_collisions: Option<f64>,
+    /// Every checkpoint considered, by training episodes.
+    pub candidates: Vec<Candidate>,
+    /// Index of the chosen one in `candidates`.
+    pub chosen: usize,
+    /// Whether the chosen one is within the cap (false: none was, and the
+    /// one with the fewest collisions was taken).
+    pub within_cap: bool,
+}
+
+/// The rule: the highest mean Score among the candidates whose mean
+/// collisions are at most `max_collisions` (the earlier one on a tie); if
+/// none is, the fewest collisions (then the higher Score), flagged
+/// `false`. None only for no candidates.
+pub fn choose(means: &[EvalSummary], max_collisions: Option<f64>) -> Option<(usize, bool)> {
+    let within = |m: &EvalSummary| max_collisions.is_none_or(|cap| m.collisions_mean <= cap);
+    let best = means.iter().enumerate().filter(|(_, m)| within(m)).fold(
+        None,
+        |best: Option<(usize, &EvalSummary)>, (i, m)| match best {
+            Some((_, b)) if b.score_mean >= m.score_mean => best,
+            _ => Some((i, m)),
+        },
+    );
+    if let Some((i, _)) = best {
+        return Some((i, true));
+    }
+    let fewest = means.iter().enumerate().min_by(|(_, a), (_, b)| {
+        a.collisions_mean.total_cmp(&b.collisions_mean).then(b.score_mean.total_cmp(&a.score_mean))
+    })?;
+    Some((fewest.0, false))
+}
+
+/// The run's kept checkpoints (`checkpoints/episode-N.safetensors`, by
+/// name) and its latest, in that order.
+pub fn checkpoint_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let kept = dir.join("checkpoints");
+    let mut files = Vec::new();
+    if kept.is_dir() {
+        for entry in std::fs::read_dir(&kept).with_context(|| format!("cannot read {}", kept.display()))? {
+            let path = entry?.path();
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            if name.starts_with("episode-") && name.ends_with(".safetensors") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    let latest = dir.join(CHECKPOINT);
+    if latest.is_file() {
+        files.push(latest);
+    }
+    if files.is_empty() {
+        bail!("{} has no checkpoints: is it a run folder?", dir.display());
+    }
+    Ok(files)
+}
+
+/// Evaluates the checkpoints of the run in `dir` on `base` (its episode
+/// length is the validation episodes' length) and returns the selection
+/// with the chosen checkpoint's policy file.
+pub fn select(dir: &Path, base: &EnvConfig, opts: &SelectOptions, device: &Device) -> Result<(Selection, PolicyFile)> {
+    if opts.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    if let Some(cap) = opts.max_collisions
+        && (cap.is_nan() || cap < 0.0)
+    {
+        bail!("--max-collisions must be a number of at least 0, not {cap}");
+    }
+    let mut candidates: Vec<Candidate> = Vec::new();
+    let mut files: Vec<PolicyFile> = Vec::new();
+    let mut env = base.clone();
+    for path in checkpoint_files(dir)? {
+        let file = policy_of(dir, &path, device)?;
+        let episodes = file.meta.episodes;
+        // The latest checkpoint is often also a kept one.
+        if episodes < opts.from_episode || candidates.iter().any(|c| c.episodes == episodes) {
+            continue;
+        }
+        let policy = LoadedPolicy::Neural(path.display().to_string(), Box::new(file.clone()));
+        env = policy.adapt(base.clone())?;
+        let report = eval::evaluate(&env, &policy, ActMode::Greedy, opts.episodes, opts.seed, opts.quiet)?;
+        if !opts.quiet {
+            let m = &report.means;
+            eprintln!(
+                "{} episode {episodes}: Score {:.2}, big {:.2}, collisions {:.1}",
+                dir.display(),
+                m.score_mean,
+                m.big_mean,
+                m.collisions_mean
+            );
+        }
+        candidates.push(Candidate { checkpoint: path, episodes, means: report.means });
+        files.push(file);
+    }
+    let means: Vec<_> = candidates.iter().map(|c| c.means.clone()).collect();
+    let Some((chosen, within_cap)) = choose(&means, opts.max_collisions) else {
+        bail!("{} has no checkpoint of at least {} episodes", dir.display(), opts.from_episode);
+    };
+    let selection = Selection {
+        run: dir.to_path_buf(),
+        seed: opts.seed,
+        env,
+        max_collisions: opts.max_collisions,
+        candidates,
+        chosen,
+        within_cap,
+    };
+    Ok((selection, files.swap_remove(chosen)))
+}
+
+impl Selection {
+    /// A markdown table of the candidates, the chosen one marked.
+    pub fn to_markdown(&self) -> String {
+        let first = self.seed;
+        let last = self.seed + self.candidates.first().map_or(0, |c| c.means.episodes as u64).saturating_sub(1);
+        let mut s = format!(
+            "{}: validation episodes, seeds {first}-{last}, greedy, {} steps; rule: highest Score{}\n\n",
+            self.run.display(),
+            self.env.episode_len,
+            match self.max_collisions {
+                Some(cap) => format!(" with at most {cap} collisions"),
+                None => String::new(),
+            }
+        );
+        s.push_str(
+            "| episodes | Score | small | big | collisions | per 1000 m | |\n|---:|---:|---:|---:|---:|---:|---|\n",
+        );
+        for (i, c) in self.candidates.iter().enumerate() {
+            let m = &c.means;
+            let mark = match (i == self.chosen, self.within_cap) {
+                (true, true) => "chosen",
+                (true, false) => "chosen: fewest collisions, none within the cap",
+                _ => "",
+            };
+            s.push_str(&format!(
+                "| {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {mark} |\n",
+                c.episodes, m.score_mean, m.small_mean, m.big_mean, m.collisions_mean, m.score_per_1000m_mean
+            ));
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn m(score: f64, collisions: f64) -> EvalSummary {
+        EvalSummary {
+            episodes: 100,
+            steps: 3000,
+            score_mean: score,
+            small_mean: score,
+            big_mean: 0.0,
+            movement_mean: 1000.0,
+            collisions_mean: collisions,
+            score_per_1000m_mean: score,
+        }
+    }
+
+    #[test]
+    fn the_best_score_within_the_cap_is_chosen() {
+        let means = [m(50.0, 20.0), m(70.0, 35.0), m(60.0, 30.0), m(55.0, 10.0)];
+        assert_eq!(choose(&means, Some(30.0)), Some((2, true)), "30 is within a cap of 30");
+        assert_eq!(choose(&means, None), Some((1, true)), "no cap: the best Score");
+        assert_eq!(choose(&means, Some(5.0)), Some((3, false)), "none within: the fewest collisions");
+        assert_eq!(choose(&[], Some(5.0)), None);
+    }
+
+    #[test]
+    fn ties_go_to_the_earlier_checkpoint_and_the_higher_score() {
+        assert_eq!(choose(&[m(60.0, 20.0), m(60.0, 10.0)], Some(30.0)), Some((0, true)));
+        assert_eq!(choose(&[m(40.0, 50.0), m(60.0, 50.0)], Some(30.0)), Some((1, false)));
+    }
+}
