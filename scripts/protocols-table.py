@@ -7,7 +7,9 @@ A protocol is a run's directory name without its `-sN` seed suffix
 (`maac-big20-crash60at3000-s2` -> `maac-big20-crash60at3000`); the same run
 evaluated in several folders counts once, and so does a run evaluated under
 two names (the same Score, movement and collisions to the last digit): it
-is kept under the alphabetically first. The last column says which of the
+is kept under the alphabetically first, except in a protocol named
+`...-select` (`trainer select`'s choice of checkpoint per seed), whose
+files are by design checkpoints other protocols may have evaluated too. The last column says which of the
 five-UAV task's bars the protocol's means meet: big cargo >= 6, collisions <= 30, Score
 >= the planner's. Only evaluations of the paper's
 protocol on the default scene are read (greedy, 100 episodes x 3000 steps,
@@ -70,7 +72,7 @@ def load(paths: list[str]) -> dict[str, dict[int | None, dict]]:
     for protocol in sorted(found):
         for seed, e in list(found[protocol].items()):
             key = fingerprint(e)
-            if protocol in BASELINES:
+            if protocol in BASELINES or protocol.endswith("-select"):
                 continue
             if key in owner:
                 print(f"skipped {protocol} seed {seed}: the same evaluation as {owner[key][0]} seed {owner[key][1]}", file=sys.stderr)
