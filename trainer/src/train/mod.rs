@@ -19,4 +19,4 @@ pub mod select;
 
 pub use config::{Algo, Hyper, TrainConfig};
 pub use on_policy::new_ppo;
-pub use run::{EpisodeRecord, RunOptions, RunSummary, kept_checkpoint, new_learner, train};
+pub use run::{EpisodeRecord, RunOptions, RunSummary, kept_checkpoint, kept_checkpoints, new_learner, train};

@@ -133,10 +133,34 @@ pub(super) const METRICS: &str = "metrics.jsonl";
 pub(super) const CHECKPOINT: &str = "checkpoint.safetensors";
 pub(super) const POLICY: &str = "policy.safetensors";
 
+/// The folder of the checkpoints a run keeps, and their names' parts.
+const KEPT: &str = "checkpoints";
+const KEPT_PREFIX: &str = "episode-";
+const KEPT_SUFFIX: &str = ".safetensors";
+
 /// Where the checkpoint kept after `episodes` episodes lives
 /// (`TrainConfig::keep_checkpoints_every`).
 pub fn kept_checkpoint(dir: &Path, episodes: u64) -> PathBuf {
-    dir.join("checkpoints").join(format!("episode-{episodes:06}.safetensors"))
+    dir.join(KEPT).join(format!("{KEPT_PREFIX}{episodes:06}{KEPT_SUFFIX}"))
+}
+
+/// Every checkpoint the run in `dir` kept, in episode order (their names
+/// sort so); none if it kept none.
+pub fn kept_checkpoints(dir: &Path) -> Result<Vec<PathBuf>> {
+    let kept = dir.join(KEPT);
+    if !kept.is_dir() {
+        return Ok(Vec::new());
+    }
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(&kept).with_context(|| format!("cannot read {}", kept.display()))? {
+        let path = entry?.path();
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        if name.starts_with(KEPT_PREFIX) && name.ends_with(KEPT_SUFFIX) {
+            files.push(path);
+        }
+    }
+    files.sort();
+    Ok(files)
 }
 
 /// Opens the run folder: a fresh run writes `config.json` (refusing a

@@ -13,14 +13,14 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use burn::tensor::Device;
 use fmaac_core::policy_file::EvalSummary;
 use fmaac_core::{ActMode, EnvConfig, PolicyFile};
 use serde::Serialize;
 
 use super::export::policy_of;
-use super::run::CHECKPOINT;
+use super::run::{CHECKPOINT, kept_checkpoints};
 use crate::eval::{self, LoadedPolicy};
 
 /// The first validation seed: a million, far from the paper's 0-99 and
@@ -96,21 +96,9 @@ pub fn choose(means: &[EvalSummary], max_collisions: Option<f64>) -> Option<(usi
     Some((fewest.0, false))
 }
 
-/// The run's kept checkpoints (`checkpoints/episode-N.safetensors`, by
-/// name) and its latest, in that order.
+/// The run's kept checkpoints, in episode order, and its latest.
 pub fn checkpoint_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let kept = dir.join("checkpoints");
-    let mut files = Vec::new();
-    if kept.is_dir() {
-        for entry in std::fs::read_dir(&kept).with_context(|| format!("cannot read {}", kept.display()))? {
-            let path = entry?.path();
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            if name.starts_with("episode-") && name.ends_with(".safetensors") {
-                files.push(path);
-            }
-        }
-    }
-    files.sort();
+    let mut files = kept_checkpoints(dir)?;
     let latest = dir.join(CHECKPOINT);
     if latest.is_file() {
         files.push(latest);
@@ -134,7 +122,6 @@ pub fn select(dir: &Path, base: &EnvConfig, opts: &SelectOptions, device: &Devic
         bail!("--max-collisions must be a number of at least 0, not {cap}");
     }
     let mut candidates: Vec<Candidate> = Vec::new();
-    let mut files: Vec<PolicyFile> = Vec::new();
     let mut env = base.clone();
     for path in checkpoint_files(dir)? {
         let file = policy_of(dir, &path, device)?;
@@ -143,7 +130,7 @@ pub fn select(dir: &Path, base: &EnvConfig, opts: &SelectOptions, device: &Devic
         if episodes < opts.from_episode || candidates.iter().any(|c| c.episodes == episodes) {
             continue;
         }
-        let policy = LoadedPolicy::Neural(path.display().to_string(), Box::new(file.clone()));
+        let policy = LoadedPolicy::Neural(path.display().to_string(), Box::new(file));
         env = policy.adapt(base.clone())?;
         let report = eval::evaluate(&env, &policy, ActMode::Greedy, opts.episodes, opts.seed, opts.quiet)?;
         if !opts.quiet {
@@ -157,12 +144,14 @@ pub fn select(dir: &Path, base: &EnvConfig, opts: &SelectOptions, device: &Devic
             );
         }
         candidates.push(Candidate { checkpoint: path, episodes, means: report.means });
-        files.push(file);
     }
     let means: Vec<_> = candidates.iter().map(|c| c.means.clone()).collect();
     let Some((chosen, within_cap)) = choose(&means, opts.max_collisions) else {
         bail!("{} has no checkpoint of at least {} episodes", dir.display(), opts.from_episode);
     };
+    // Rebuilt from its checkpoint (exactly), rather than every candidate's
+    // file held in memory for one to be returned.
+    let file = policy_of(dir, &candidates[chosen].checkpoint, device)?;
     let selection = Selection {
         run: dir.to_path_buf(),
         seed: opts.seed,
@@ -172,7 +161,7 @@ pub fn select(dir: &Path, base: &EnvConfig, opts: &SelectOptions, device: &Devic
         chosen,
         within_cap,
     };
-    Ok((selection, files.swap_remove(chosen)))
+    Ok((selection, file))
 }
 
 impl Selection {
