@@ -138,6 +138,7 @@ pub fn run_label(cfg: &TrainConfig) -> String {
                 Dissimilarity::Paper => "paper",
                 Dissimilarity::Off => "off",
                 Dissimilarity::PreActivation => "pre-activation",
+                Dissimilarity::Centred => "centred",
             };
             format!("fmaac (DV {dv})")
         }

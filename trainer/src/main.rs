@@ -196,7 +196,8 @@ struct TrainArgs {
     #[arg(long, value_name = "EPISODES")]
     keep_checkpoints_every: Option<u64>,
     /// F-MAAC's dissimilarity layer: eq. 16 as written (`paper`), on
-    /// encodings before the activation (`pre-activation`), or `off`
+    /// encodings before the activation (`pre-activation`), on encodings
+    /// minus their mean over the state's agents (`centred`), or `off`
     /// [default: pre-activation for fmaac, off for maac].
     #[arg(long, value_enum)]
     dissimilarity: Option<Dissimilarity>,
