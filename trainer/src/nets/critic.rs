@@ -388,8 +388,14 @@ mod tests {
     fn two_centred_agents_weigh_each_other_one() {
         let device = Device::flex();
         device.seed(5);
-        let shape =
-            CriticShape { agents: 2, obs_dim: 6, hidden: 8, heads: 2, dissimilarity: Dissimilarity::Centred, shared: true };
+        let shape = CriticShape {
+            agents: 2,
+            obs_dim: 6,
+            hidden: 8,
+            heads: 2,
+            dissimilarity: Dissimilarity::Centred,
+            shared: true,
+        };
         let critic = AttentionCritic::init(shape, &device);
         let obs = Tensor::<3>::random([2, 3, 6], Distribution::Normal(0.0, 1.0), &device);
         let w = critic.forward(obs, one_hot(3, &[0, 1], &device)).dissimilarity.unwrap();
