@@ -26,6 +26,7 @@ use fmaac_core::ActMode;
 use serde::Serialize;
 
 use crate::eval::{EvalReport, LoadedPolicy, evaluate};
+use crate::maac::MaacHyper;
 use crate::nets::critic::Dissimilarity;
 use crate::plot::{self, Band};
 use crate::train::{Algo, EpisodeRecord, Hyper, TrainConfig};
@@ -172,6 +173,9 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     if let Hyper::Maac(h) = &cfg.hyper {
         lever(h.shared, "shared".into());
         lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));
+        let paper = MaacHyper::maac();
+        lever(h.critic_weight_decay != paper.critic_weight_decay, format!("wd{}", h.critic_weight_decay));
+        lever(h.attention_reg != paper.attention_reg, format!("attreg{}", h.attention_reg));
     }
     lever(cfg.guide_envs > 0, format!("guided{}", cfg.guide_envs));
     // Actors started from a file (a curriculum stage, a fine-tune, an
@@ -481,6 +485,10 @@ mod tests {
             h.dissimilarity = Dissimilarity::Paper;
         }
         assert_eq!(run_label(&c), "fmaac (DV paper)");
+        if let Hyper::Maac(h) = &mut c.hyper {
+            (h.dissimilarity, h.critic_weight_decay, h.attention_reg) = (Dissimilarity::Centred, 0.0, 0.01);
+        }
+        assert_eq!(run_label(&c), "fmaac (DV centred) wd0 attreg0.01");
         assert_eq!(run_label(&TrainConfig::paper(Algo::Maddpg)), "maddpg");
         let mut c = TrainConfig { decision_period: 5, n_step: 3, team_reward: 0.5, ..TrainConfig::paper(Algo::Maac) };
         if let Hyper::Maac(h) = &mut c.hyper {

@@ -213,6 +213,14 @@ struct TrainArgs {
     /// Actor learning rate [default: 0.001; MADDPG, DDPG: 0.01].
     #[arg(long)]
     lr_actor: Option<f64>,
+    /// MAAC / F-MAAC: the critic's Adam weight decay, added to its
+    /// gradients as the reference does [default: 0.001].
+    #[arg(long)]
+    critic_weight_decay: Option<f64>,
+    /// MAAC / F-MAAC: the weight of the attention regulariser [default:
+    /// 0.001].
+    #[arg(long)]
+    attention_reg: Option<f64>,
     /// Reward scale (alpha = 1 / scale; MAAC, F-MAAC) [default: 100].
     #[arg(long)]
     reward_scale: Option<f64>,
@@ -401,6 +409,8 @@ impl TrainArgs {
                     ("--reward-scale", self.reward_scale.is_some()),
                     ("--heads", self.heads.is_some()),
                     ("--tau", self.tau.is_some()),
+                    ("--critic-weight-decay", self.critic_weight_decay.is_some()),
+                    ("--attention-reg", self.attention_reg.is_some()),
                     ("--target-entropy", self.target_entropy.is_some()),
                     ("--share (MAPPO's one actor is always shared)", self.share),
                     ("--steps-per-update", self.steps_per_update.is_some()),
@@ -435,6 +445,8 @@ impl TrainArgs {
                 set!(reward_scale <- reward_scale in h);
                 set!(hidden <- hidden in h);
                 set!(heads <- heads in h);
+                set!(critic_weight_decay <- critic_weight_decay in h);
+                set!(attention_reg <- attention_reg in h);
                 h.shared |= self.share;
                 if self.target_entropy.is_some() {
                     h.target_entropy = self.target_entropy;
@@ -447,6 +459,8 @@ impl TrainArgs {
                     ("--heads", self.heads.is_some()),
                     ("--share", self.share),
                     ("--target-entropy", self.target_entropy.is_some()),
+                    ("--critic-weight-decay", self.critic_weight_decay.is_some()),
+                    ("--attention-reg", self.attention_reg.is_some()),
                 ];
                 if let Some((flag, _)) = maac_only.iter().find(|f| f.1) {
                     anyhow::bail!("{flag} is a MAAC / F-MAAC setting; {} has none", self.algo.name());
