@@ -61,7 +61,11 @@ def main() -> None:
     for path in args.checkpoints:
         try:
             header, raw, base = tensors(path)
-            (k, shape), (q, _), (v, _) = (rms(header, raw, base, n) for n in (KEYS, QUERIES, VALUES))
+            (k, shape), (q, q_shape), (v, v_shape) = (rms(header, raw, base, n) for n in (KEYS, QUERIES, VALUES))
+            # K, Q and V are each one square layer of the encoder width;
+            # anything else means the critic's fields moved.
+            if len(shape) != 2 or shape[0] != shape[1] or not shape == q_shape == v_shape:
+                raise ValueError(f"{KEYS}, {QUERIES}, {VALUES} are not K, Q, V (shapes {shape}, {q_shape}, {v_shape})")
             # Uniform in +-1/sqrt(fan in), fan in = the encoder width.
             init = 1 / math.sqrt(3 * shape[0])
         except (OSError, ValueError) as e:
