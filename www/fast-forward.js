@@ -1,14 +1,20 @@
 // Fast-forward: whole episodes in a Web Worker (worker.js) running the same
-// wasm, so the page keeps its frame rate (one worker, warmed at start-up); a progress bar, a cancel button,
-// and per-episode bars of Score, big cargo and collisions for each pane.
+// wasm, so the page keeps its frame rate (one worker, warmed at start-up,
+// paced by the page's own frame rate: pacer.js); a progress bar, a cancel
+// button, and per-episode bars of Score, big cargo and collisions for each
+// pane.
 
 import { check } from './knobs.js';
+import { makePacer } from './pacer.js';
 
 const $ = (id) => document.getElementById(id);
 // One worker, started ahead of the first run (warmFastForward) and kept,
 // so a run does not wait for a new thread to fetch and compile the wasm.
 let worker = null;
 let running = false;
+// Counts runs, so a finished run's pacing loop stops even when the next run
+// starts on the same worker before its next frame.
+let runs = 0;
 
 function ensureWorker() {
   worker ??= new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
@@ -66,6 +72,7 @@ export function startFastForward({ config, seed, sample, k, panes }) {
   }
   const w = ensureWorker();
   running = true;
+  const run = ++runs;
   const results = panes.map((p) => ({ label: p.label, episodes: [] }));
   $('ff-run').disabled = true;
   $('ff-cancel').disabled = false;
@@ -102,7 +109,21 @@ export function startFastForward({ config, seed, sample, k, panes }) {
   };
   w.onerror = (e) => finish(`fast-forward failed: ${e.message}`, true);
   document.body.dataset.fastForward = 'running';
-  w.postMessage({ run: { config, seed, episodes: episodes.value, sample, k,
+  // The page's frames set how long the worker rests between chunks; a
+  // hidden page draws nothing, so the worker runs at full speed meanwhile.
+  const pacer = makePacer({ apply: (rest) => document.hidden || w.postMessage({ rest }) });
+  const pace = (now) => {
+    if (!running || run !== runs) {
+      document.removeEventListener('visibilitychange', onVisibility);
+      return;
+    }
+    pacer.tick(now);
+    requestAnimationFrame(pace);
+  };
+  const onVisibility = () => w.postMessage({ rest: document.hidden ? 0 : pacer.rest });
+  document.addEventListener('visibilitychange', onVisibility);
+  requestAnimationFrame(pace);
+  w.postMessage({ run: { config, seed, episodes: episodes.value, sample, k, rest: pacer.rest,
     panes: panes.map((p) => ({ policy: p.policy, bytes: p.policy === 'file' ? p.bytes : undefined })) } });
   return results;
 }

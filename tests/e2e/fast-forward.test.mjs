@@ -70,11 +70,10 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
       expected.map((e) => [e.seed, e.score, e.big, e.collisions]));
     assert.ok(expected.some((e) => e.score > 0), 'the policy delivers something');
     assert.match(await page.textContent('#ff-summary'), /^done\. maac\.safetensors: 5 episodes, mean Score/);
-    // The issue asks for 30. On the 2-core CI machine the page draws 30-37
-    // frames a second here (the worker takes one core, the page and the
-    // GPU process share the other): too close to 30 to hold in every CI
-    // run, so the test holds 20 and reports the figure.
-    assert.ok(fps > 20, `the page drew ${fps.toFixed(1)} frames a second during a ${seconds.toFixed(2)} s fast-forward`);
+    // Unpaced, the worker took a core and the page drew 30-37 frames a
+    // second on the 2-core CI machine; www/pacer.js rests the worker while
+    // the page's frames are slow (about 45 here, the run twice as long).
+    assert.ok(fps > 30, `the page drew ${fps.toFixed(1)} frames a second during a ${seconds.toFixed(2)} s fast-forward`);
     // Cancel stops a long run early.
     await page.fill('#ff-episodes', '1000');
     await page.click('#ff-run');
