@@ -6,32 +6,25 @@
 // (down to 0, full speed) while they are fast. Each window of `frames`
 // frames moves `rest` one step.
 
+import { makeFrameRate } from './frame-rate.js';
+
 export function makePacer({ first = 1, low = 45, high = 55, frames = 8, max = 4, apply }) {
   let rest = first;
-  let count = 0;
-  let start = null;
-  let last = null;
+  const tick = makeFrameRate({
+    frames,
+    each(fps) {
+      let next = rest;
+      if (fps < low) next = Math.min(max, Math.max(0.25, rest * 1.5));
+      else if (fps > high) next = rest / 2 < 0.2 ? 0 : rest / 2;
+      if (next !== rest) {
+        rest = next;
+        apply(rest);
+      }
+    },
+  });
   return {
     // Call once per frame with requestAnimationFrame's timestamp (ms).
-    tick(now) {
-      // A gap (a hidden tab) says nothing about the page's drawing.
-      if (last === null || now - last > 250) {
-        start = now;
-        count = 0;
-      } else if (++count >= frames) {
-        const fps = (count * 1000) / (now - start);
-        let next = rest;
-        if (fps < low) next = Math.min(max, Math.max(0.25, rest * 1.5));
-        else if (fps > high) next = rest / 2 < 0.2 ? 0 : rest / 2;
-        if (next !== rest) {
-          rest = next;
-          apply(rest);
-        }
-        start = now;
-        count = 0;
-      }
-      last = now;
-    },
+    tick,
     get rest() {
       return rest;
     },

@@ -5,30 +5,23 @@
 // of `frames` frames moves the pixel ratio one step (x 0.75 or / 0.75)
 // between `min` and `max`.
 
+import { makeFrameRate } from './frame-rate.js';
+
 export function makeGovernor({ max, min = 0.5, low = 50, high = 58, frames = 15, apply }) {
   let ratio = max;
-  let count = 0;
-  let start = null;
-  let last = null;
+  const tick = makeFrameRate({
+    frames,
+    each(fps) {
+      const next = fps < low ? Math.max(min, ratio * 0.75) : fps > high ? Math.min(max, ratio / 0.75) : ratio;
+      if (next !== ratio) {
+        ratio = next;
+        apply(ratio);
+      }
+    },
+  });
   return {
     // Call once per frame with requestAnimationFrame's timestamp (ms).
-    tick(now) {
-      // A gap (a hidden tab, a breakpoint) says nothing about drawing.
-      if (last === null || now - last > 250) {
-        start = now;
-        count = 0;
-      } else if (++count >= frames) {
-        const fps = (count * 1000) / (now - start);
-        const next = fps < low ? Math.max(min, ratio * 0.75) : fps > high ? Math.min(max, ratio / 0.75) : ratio;
-        if (next !== ratio) {
-          ratio = next;
-          apply(ratio);
-        }
-        start = now;
-        count = 0;
-      }
-      last = now;
-    },
+    tick,
     get ratio() {
       return ratio;
     },
