@@ -11,7 +11,7 @@ def test_experiments_name_their_runs_as_trainer_experiment_does():
     trials = experiment_trials("fig9", [1, 2], episodes=50, envs=2, episode_len=300)
     assert [t.name for t in trials] == [f"{a}-s{s}" for a in ("ddpg", "maddpg", "maac", "fmaac") for s in (1, 2)]
     t = trials[-1]
-    assert t.args == ("--algo", "fmaac", "--seed", "2", "--episodes", "50", "--envs", "2", "--episode-len", "300")
+    assert t.args == ("--preset", "paper", "--algo", "fmaac", "--seed", "2", "--episodes", "50", "--envs", "2", "--episode-len", "300")
     assert experiment_trials("table7", [1])[0].episodes == 150_000
     with pytest.raises(ValueError, match="fig9"):
         experiment_trials("fig11", [1])

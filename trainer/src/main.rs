@@ -138,14 +138,17 @@ struct TrainArgs {
     /// The learner.
     #[arg(long, value_enum, default_value_t = Algo::Fmaac)]
     algo: Algo,
-    /// The settings every other flag starts from: `paper` (Table 5 and the
-    /// reference code) or `five-uav` (the protocol that first learned the
-    /// 5-UAV scene here: a decision every 5 steps, team reward 0.5, 3-step
-    /// targets, shared parameters, a learned temperature, 4500 episodes;
-    /// see docs/results) or `five-uav-pairs` (the best 5-UAV protocol so
-    /// far: `five-uav` with --big-bonus 20, a collision charge of 60 from
-    /// episode 3000 grown over 1500, and 10 000 episodes).
-    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    /// The settings every other flag starts from: `five-uav-pairdrive`
+    /// (the best 5-UAV protocol so far: `five-uav-pairs` with
+    /// --pair-drives-cube; 10 000 episodes, 20-30 minutes of one core),
+    /// `paper` (Table 5 and the reference code: 20 000 episodes),
+    /// `five-uav` (the protocol that first learned the 5-UAV scene here: a
+    /// decision every 5 steps, team reward 0.5, 3-step targets, shared
+    /// parameters, a learned temperature, 4500 episodes; see docs/results)
+    /// or `five-uav-pairs` (`five-uav` with --big-bonus 20, a collision
+    /// charge of 60 from episode 3000 grown over 1500, and 10 000
+    /// episodes).
+    #[arg(long, value_enum, default_value_t = Preset::FiveUavPairdrive)]
     preset: Preset,
     /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
     /// policy.safetensors [default: runs/ALGO-sSEED].
@@ -155,7 +158,7 @@ struct TrainArgs {
     /// config (only --episodes may change it).
     #[arg(long)]
     resume: bool,
-    /// Episodes to train in total [default: 20000].
+    /// Episodes to train in total [default: the preset's; `paper`: 20000].
     #[arg(long)]
     episodes: Option<u64>,
     /// Steps per training episode [default: 1000].
@@ -352,6 +355,9 @@ enum Preset {
     /// `TrainConfig::five_uav_pairs`: `five-uav` with the big-cargo bonus,
     /// the late collision price of 60 and 10 000 episodes.
     FiveUavPairs,
+    /// `TrainConfig::five_uav_pairdrive`: `five-uav-pairs` with
+    /// --pair-drives-cube (the default).
+    FiveUavPairdrive,
 }
 
 impl TrainArgs {
@@ -361,8 +367,11 @@ impl TrainArgs {
             Preset::Paper => TrainConfig::paper(self.algo),
             Preset::FiveUav => TrainConfig::five_uav(self.algo),
             Preset::FiveUavPairs => TrainConfig::five_uav_pairs(self.algo),
+            Preset::FiveUavPairdrive => TrainConfig::five_uav_pairdrive(self.algo),
         };
         let mut env = self.env.resolve(self.episode_len)?;
+        // The scene comes from the flags; a preset's reward lever stays on.
+        env.pair_drives_cube |= c.env.pair_drives_cube;
         // Training scales observations (whatever a --config file says)
         // unless told otherwise: the stand-in for the reference's batch norm.
         env.obs_scaling = if self.raw_obs { ObsScaling::Raw } else { ObsScaling::Scaled };
@@ -1145,4 +1154,33 @@ fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `trainer train ARGS`'s resolved config.
+    fn train_config(args: &[&str]) -> TrainConfig {
+        let argv = ["trainer", "train"].into_iter().chain(args.iter().copied());
+        let Command::Train(t) = Cli::try_parse_from(argv).unwrap().command else { unreachable!("a train command") };
+        t.config().unwrap()
+    }
+
+    /// A bare `trainer train` runs the documented pairs protocol with the
+    /// pair lever, and `--preset paper` still runs the paper's.
+    #[test]
+    fn train_defaults_to_the_pairdrive_protocol_and_keeps_the_papers() {
+        let default = train_config(&[]);
+        assert_eq!(default, train_config(&["--preset", "five-uav-pairs", "--pair-drives-cube"]));
+        assert!(default.env.pair_drives_cube && default.episodes == 10_000 && default.decision_period == 5);
+        assert_eq!(default.algo, Algo::Fmaac);
+        let paper = train_config(&["--preset", "paper"]);
+        assert_eq!(paper, TrainConfig { env: paper.env.clone(), ..TrainConfig::paper(Algo::Fmaac) });
+        assert!(!paper.env.pair_drives_cube && paper.episodes == 20_000 && paper.decision_period == 1);
+        assert!(!train_config(&["--preset", "five-uav-pairs"]).env.pair_drives_cube);
+        // The scene's flags apply over the preset's, which keeps its lever.
+        let small = train_config(&["--agents", "3", "--buildings", "0"]);
+        assert!(small.env.pair_drives_cube && small.env.num_agents == 3 && small.env.num_buildings == 0);
+    }
 }

@@ -19,7 +19,7 @@
 //! 8 000 updates, ~100 s in a release build.
 //!
 //! The run from the command line, and its evaluation:
-//! `trainer train --algo fmaac --agents 2 --map-size 4 --buildings 0
+//! `trainer train --preset paper --algo fmaac --agents 2 --map-size 4 --buildings 0
 //! --episode-len 200 --envs 4 --batch 128 --steps-per-update 50 --episodes
 //! 1000 --tau 0.01 --reward-scale 10 --seed S`, then `trainer eval --policy
 //! runs/fmaac-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0

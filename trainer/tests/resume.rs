@@ -168,6 +168,8 @@ fn a_run_killed_at_any_moment_resumes() {
     let args = |resume: bool, episodes: u64| {
         let mut a: Vec<String> = [
             "train",
+            "--preset",
+            "paper",
             "--algo",
             "fmaac",
             "--agents",

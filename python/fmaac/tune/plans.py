@@ -52,7 +52,7 @@ def experiment_trials(
     trials = []
     for algo in EXPERIMENTS[experiment]:
         for seed in seeds:
-            args = ("--algo", algo, "--seed", str(seed), "--episodes", str(n), "--envs", str(envs), "--episode-len", str(episode_len), *env_flags)
+            args = ("--preset", "paper", "--algo", algo, "--seed", str(seed), "--episodes", str(n), "--envs", str(envs), "--episode-len", str(episode_len), *env_flags)
             trials.append(Trial(f"{algo}-s{seed}", args, n, {"algo": algo, "seed": seed}))
     return trials
 

@@ -322,6 +322,19 @@ impl TrainConfig {
         }
     }
 
+    /// The default protocol of `trainer train` (docs/results, "The pair
+    /// paid for its cube"): [`Self::five_uav_pairs`] with
+    /// [`EnvConfig::pair_drives_cube`], so a big cube's two holders are paid
+    /// for the cube's approach to its destination. Over 3 seeds its MAAC
+    /// runs meet the five-UAV task's three bars (big cargo in pairs, at
+    /// most 30 collisions per 3000 steps, the planner's Score); a run is
+    /// 20-30 minutes of one core.
+    pub fn five_uav_pairdrive(algo: Algo) -> Self {
+        let mut c = Self::five_uav_pairs(algo);
+        c.env.pair_drives_cube = true;
+        c
+    }
+
     /// The environment the rollouts play: `env`, with `train_max_small`.
     pub fn rollout_env(&self) -> EnvConfig {
         EnvConfig { max_small: self.train_max_small.unwrap_or(self.env.max_small), ..self.env.clone() }
@@ -607,6 +620,19 @@ mod tests {
             assert_eq!(c, flags, "{}", algo.name());
             assert_eq!(c.protocol_at(2999).collision_penalty, 0.0);
             assert_eq!(c.protocol_at(4500).collision_penalty, 60.0);
+        }
+    }
+
+    /// The default preset is the pairs preset with the pair lever, and
+    /// nothing else.
+    #[test]
+    fn the_pairdrive_preset_is_the_pairs_preset_with_the_pair_lever() {
+        for algo in [Algo::Maac, Algo::Fmaac, Algo::Mappo, Algo::Ddpg] {
+            let c = TrainConfig::five_uav_pairdrive(algo);
+            c.validate().unwrap();
+            let pairs = TrainConfig::five_uav_pairs(algo);
+            assert!(c.env.pair_drives_cube && !pairs.env.pair_drives_cube);
+            assert_eq!(c, TrainConfig { env: EnvConfig { pair_drives_cube: true, ..pairs.env.clone() }, ..pairs });
         }
     }
 
