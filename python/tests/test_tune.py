@@ -19,7 +19,7 @@ from fmaac.tune.trainable import checkpoint_episodes, read_episodes  # noqa: E40
 
 # The learning test's small scene, smaller networks, a checkpoint every 2 episodes.
 SMALL = {
-    "algo": "fmaac", "agents": 2, "map-size": 4, "buildings": 0, "episode-len": 200, "envs": 2,
+    "preset": "paper", "algo": "fmaac", "agents": 2, "map-size": 4, "buildings": 0, "episode-len": 200, "envs": 2,
     "batch": 32, "steps-per-update": 50, "tau": 0.01, "reward-scale": 10, "hidden": 32,
     "buffer": 20000, "checkpoint-every": 2,
 }
