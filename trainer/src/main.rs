@@ -147,7 +147,8 @@ struct TrainArgs {
     /// parameters, a learned temperature, 4500 episodes; see docs/results)
     /// or `five-uav-pairs` (`five-uav` with --big-bonus 20, a collision
     /// charge of 60 from episode 3000 grown over 1500, and 10 000
-    /// episodes).
+    /// episodes). The defaults the other flags name are `paper`'s; a flag
+    /// left out takes the preset's value.
     #[arg(long, value_enum, default_value_t = Preset::FiveUavPairdrive)]
     preset: Preset,
     /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
