@@ -303,8 +303,9 @@ impl TrainConfig {
         c
     }
 
-    /// The best five-UAV protocol so far (docs/results, "Twice the price,
-    /// ten thousand episodes"): [`Self::five_uav`] with a training-only
+    /// The pairs protocol (docs/results, "Twice the price, ten thousand
+    /// episodes"; the default preset adds the pair lever to it,
+    /// [`Self::five_uav_pairdrive`]): [`Self::five_uav`] with a training-only
     /// bonus of 20 to both holders of a big cube on pairing and on
     /// delivery, a collision charge of 60 more per contact grown from
     /// episode 3000 over 1500 episodes, and 10 000 episodes (about 65
