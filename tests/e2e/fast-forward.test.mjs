@@ -46,7 +46,7 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     // page's own rate as the baseline, with the worker already up.
     await page.waitForFunction(() => window.fmaac.timing().frames > 30);
     await page.waitForTimeout(2000);
-    figures.page_fps_before_fast_forward = await frameRate(page, 1000);
+    figures.page_fps_before_fast_forward = await frameRate(page, 2000);
     figures.pixel_ratio = await page.evaluate(() => window.fmaac.timing().pixelRatio);
     // Frames of the page's own loop while the worker plays.
     const probe = page.evaluate(() => new Promise((done) => {
@@ -72,8 +72,13 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     assert.match(await page.textContent('#ff-summary'), /^done\. maac\.safetensors: 5 episodes, mean Score/);
     // Unpaced, the worker took a core and the page drew 30-37 frames a
     // second on the 2-core CI machine; www/pacer.js rests the worker while
-    // the page's frames are slow (about 45 here, the run twice as long).
-    assert.ok(fps > 30, `the page drew ${fps.toFixed(1)} frames a second during a ${seconds.toFixed(2)} s fast-forward`);
+    // the page's frames are slow (about 45 there, the run twice as long).
+    // The floor is the issue's 30 frames a second, or 70% of the page's
+    // own rate where the host draws the page alone at under 43: a slow
+    // host's CI drew 19.9 before and 17.3 during (87%).
+    const floor = Math.min(30, 0.7 * figures.page_fps_before_fast_forward);
+    assert.ok(fps >= floor, `the page drew ${fps.toFixed(1)} frames a second during a ${seconds.toFixed(2)} s fast-forward, `
+      + `under ${floor.toFixed(1)} (it drew ${figures.page_fps_before_fast_forward.toFixed(1)} before)`);
     // Cancel stops a long run early.
     await page.fill('#ff-episodes', '1000');
     await page.click('#ff-run');
