@@ -18,11 +18,20 @@ planner and random play come last, as the rows to beat.
 
     scripts/protocols-table.py docs/results/five-uav*/eval/*.json
 
+With `--versus A B` it prints instead the difference of protocol A's
+seed means from protocol B's for each measure, with Welch's 95%
+interval (unequal variances, Welch-Satterthwaite degrees of freedom):
+the issue's "difference between them and its confidence interval".
+
+    scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
+        --versus fmaac-pairs-pairdrive maac-pairs-pairdrive
+
 Needs only the standard library.
 """
 
 import argparse
 import json
+import math
 import re
 import statistics
 import sys
@@ -120,11 +129,90 @@ def row(protocol: str, runs: dict[int | None, dict], planner: dict | None) -> st
     return "| " + " | ".join(cells) + " |"
 
 
+MEASURES = (
+    ("Score", "score_mean", 2),
+    ("small", "small_mean", 2),
+    ("big", "big_mean", 2),
+    ("collisions", "collisions_mean", 1),
+    ("Score per 1000 m", "score_per_1000m_mean", 2),
+)
+
+
+def incomplete_beta(a: float, b: float, x: float) -> float:
+    """The regularised incomplete beta function I_x(a, b), by its continued
+    fraction (modified Lentz), on the side of x where it converges fast."""
+    if x <= 0.0 or x >= 1.0:
+        return 0.0 if x <= 0.0 else 1.0
+    if x > (a + 1.0) / (a + b + 2.0):
+        return 1.0 - incomplete_beta(b, a, 1.0 - x)
+    log_front = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
+    tiny = 1e-300
+    c, d = 1.0, 1.0 - (a + b) * x / (a + 1.0)
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    f = d
+    for m in range(1, 300):
+        for num in (m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m)),
+                    -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1))):
+            d = 1.0 + num * d
+            d = 1.0 / (d if abs(d) > tiny else tiny)
+            c = 1.0 + num / c
+            c = c if abs(c) > tiny else tiny
+            f *= c * d
+        if abs(c * d - 1.0) < 1e-15:
+            break
+    return math.exp(log_front) * f / a
+
+
+def t_quantile(p: float, df: float) -> float:
+    """Student's t quantile for 0.5 < p < 1 and real df > 0, by bisection
+    on the CDF 1 - I_{df/(df+t^2)}(df/2, 1/2) / 2."""
+    lo, hi = 0.0, 1e7
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        cdf = 1.0 - 0.5 * incomplete_beta(df / 2, 0.5, df / (df + mid * mid))
+        lo, hi = (mid, hi) if cdf < p else (lo, mid)
+    return (lo + hi) / 2
+
+
+def welch(xs: list[float], ys: list[float]) -> tuple[float, float, float]:
+    """mean(xs) - mean(ys) and its Welch 95% interval."""
+    diff = statistics.mean(xs) - statistics.mean(ys)
+    va, vb = statistics.variance(xs) / len(xs), statistics.variance(ys) / len(ys)
+    if va + vb == 0.0:
+        return diff, diff, diff
+    df = (va + vb) ** 2 / (va**2 / (len(xs) - 1) + vb**2 / (len(ys) - 1))
+    half = t_quantile(0.975, df) * math.sqrt(va + vb)
+    return diff, diff - half, diff + half
+
+
+def versus(found: dict, a: str, b: str) -> None:
+    """The table of A - B for each measure."""
+    for name in (a, b):
+        if name not in found:
+            raise SystemExit(f"--versus: no evaluation of protocol {name!r} among the files (found: {', '.join(sorted(found))})")
+        if len(found[name]) < 2:
+            raise SystemExit(f"--versus: {name} has {len(found[name])} seed; Welch's interval needs at least 2")
+    print(f"| measure | {a} | {b} | difference (Welch's 95%) | relative to {b} |")
+    print("|---|---:|---:|---|---:|")
+    for label, key, digits in MEASURES:
+        xs = [e[key] for e in found[a].values()]
+        ys = [e[key] for e in found[b].values()]
+        diff, lo, hi = welch(xs, ys)
+        rel = f"{100 * diff / statistics.mean(ys):+.0f}%" if statistics.mean(ys) != 0 else ""
+        f = lambda v: f"{v:+.{digits}f}"
+        print(f"| {label} | {statistics.mean(xs):.{digits}f} | {statistics.mean(ys):.{digits}f} "
+              f"| {f(diff)} ({f(lo)} to {f(hi)}) | {rel} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("evals", nargs="+", help="evaluation JSON files (trainer compare's eval/ folders)")
+    ap.add_argument("--versus", nargs=2, metavar=("A", "B"), help="print protocol A minus protocol B with Welch's 95%% interval instead")
     args = ap.parse_args()
     found = load(args.evals)
+    if args.versus:
+        versus(found, *args.versus)
+        return
     planner = found.get("heuristic", {}).get(None)
     print("| protocol | seeds | Score | small | big | collisions | Score per 1000 m | worst seed: Score, big, collisions | bars met |")
     print("|---|---:|---:|---:|---:|---:|---:|---|---|")

@@ -76,3 +76,22 @@ def test_a_seed_evaluated_twice_with_different_results_is_an_error(tmp_path):
     out = subprocess.run([sys.executable, SCRIPT, *paths], capture_output=True, text=True)
     assert out.returncode != 0
     assert "evaluated before with another Score" in out.stderr
+
+
+def test_versus_prints_the_difference_with_welchs_interval(tmp_path):
+    evals = [evaluation(f"runs/a-s{i}/policy.safetensors", s, 8.0, 20.0) for i, s in ((1, 1.0), (2, 2.0), (3, 3.0))]
+    evals += [evaluation(f"runs/b-s{i}/policy.safetensors", s, 8.0, 20.0) for i, s in ((1, 4.0), (2, 5.0), (3, 6.0))]
+    paths = []
+    for i, e in enumerate(evals):
+        p = tmp_path / f"{i}.json"
+        p.write_text(json.dumps(e))
+        paths.append(str(p))
+    out = subprocess.run([sys.executable, SCRIPT, *paths, "--versus", "a", "b"], check=True, capture_output=True, text=True)
+    score = next(line for line in out.stdout.splitlines() if line.startswith("| Score |"))
+    # By hand: -3 +- t(0.975, 4) * sqrt(1/3 + 1/3) = -3 +- 2.7764 * 0.8165.
+    assert score == "| Score | 2.00 | 5.00 | -3.00 (-5.27 to -0.73) | -60% |"
+    # Equal seeds: no spread, the interval is the difference itself.
+    big = next(line for line in out.stdout.splitlines() if line.startswith("| big |"))
+    assert "+0.00 (+0.00 to +0.00)" in big
+    missing = subprocess.run([sys.executable, SCRIPT, *paths, "--versus", "a", "c"], capture_output=True, text=True)
+    assert missing.returncode != 0 and "no evaluation of protocol 'c'" in missing.stderr
