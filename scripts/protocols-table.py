@@ -91,6 +91,16 @@ def load(paths: list[str]) -> dict[str, dict[int | None, dict]]:
     return {p: runs for p, runs in found.items() if runs}
 
 
+# The measures of both tables: label, evaluation key, decimals.
+MEASURES = (
+    ("Score", "score_mean", 2),
+    ("small", "small_mean", 2),
+    ("big", "big_mean", 2),
+    ("collisions", "collisions_mean", 1),
+    ("Score per 1000 m", "score_per_1000m_mean", 2),
+)
+
+
 def bars_met(evals: list[dict], planner: dict | None) -> str:
     """Which of the bars the means meet."""
     mean = lambda k: statistics.mean(e[k] for e in evals)
@@ -118,24 +128,11 @@ def row(protocol: str, runs: dict[int | None, dict], planner: dict | None) -> st
     cells = [
         "planner" if protocol == "heuristic" else protocol,
         str(len(evals)),
-        mean_sd("score_mean", 2),
-        mean_sd("small_mean", 2),
-        mean_sd("big_mean", 2),
-        mean_sd("collisions_mean", 1),
-        mean_sd("score_per_1000m_mean", 2),
+        *(mean_sd(key, digits) for _, key, digits in MEASURES),
         worst_cell,
         "" if protocol in BASELINES else bars_met(evals, planner),
     ]
     return "| " + " | ".join(cells) + " |"
-
-
-MEASURES = (
-    ("Score", "score_mean", 2),
-    ("small", "small_mean", 2),
-    ("big", "big_mean", 2),
-    ("collisions", "collisions_mean", 1),
-    ("Score per 1000 m", "score_per_1000m_mean", 2),
-)
 
 
 def incomplete_beta(a: float, b: float, x: float) -> float:
@@ -198,9 +195,10 @@ def versus(found: dict, a: str, b: str) -> None:
         xs = [e[key] for e in found[a].values()]
         ys = [e[key] for e in found[b].values()]
         diff, lo, hi = welch(xs, ys)
-        rel = f"{100 * diff / statistics.mean(ys):+.0f}%" if statistics.mean(ys) != 0 else ""
+        mean_x, mean_y = statistics.mean(xs), statistics.mean(ys)
+        rel = f"{100 * diff / mean_y:+.0f}%" if mean_y != 0 else ""
         f = lambda v: f"{v:+.{digits}f}"
-        print(f"| {label} | {statistics.mean(xs):.{digits}f} | {statistics.mean(ys):.{digits}f} "
+        print(f"| {label} | {mean_x:.{digits}f} | {mean_y:.{digits}f} "
               f"| {f(diff)} ({f(lo)} to {f(hi)}) | {rel} |")
 
 
