@@ -43,7 +43,7 @@ fn bundled_policies_load_and_deliver() {
         let period = file.meta.decision_period;
         let cfg = file.adapt_env(cfg.clone());
         let s = score(&cfg, &mut NeuralPolicy::new(file.actors.clone()), period);
-        // The bundled files score 49 (F-MAAC) and 40.5 (MAAC) on these two
+        // The bundled files score 44.5 (F-MAAC) and 40.5 (MAAC) on these two
         // episodes, the planner 37.5: below the planner is a regression.
         assert!(s >= 36.0, "{} scored {s} in two episodes", e.label);
         // Big cargo needs two UAVs together: at least one in the first
