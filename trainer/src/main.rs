@@ -140,7 +140,9 @@ struct TrainArgs {
     algo: Algo,
     /// The settings every other flag starts from: `five-uav-pairdrive`
     /// (the best 5-UAV protocol so far: `five-uav-pairs` with
-    /// --pair-drives-cube; 10 000 episodes, 20-30 minutes of one core),
+    /// --pair-drives-cube and --keep-checkpoints-every 250, the run's
+    /// choice among them tested at its end (--final-select); 10 000
+    /// episodes, 25-70 minutes of one core by learner and host),
     /// `paper` (Table 5 and the reference code: 20 000 episodes),
     /// `five-uav` (the protocol that first learned the 5-UAV scene here: a
     /// decision every 5 steps, team reward 0.5, 3-step targets, shared
@@ -195,8 +197,9 @@ struct TrainArgs {
     #[arg(long)]
     checkpoint_every: Option<u64>,
     /// Episodes between checkpoints kept in the run's checkpoints/ folder
-    /// beside the latest, for `trainer diagnose --checkpoint` [default: 0,
-    /// only the latest].
+    /// beside the latest, for `--final-select`, `trainer select` and
+    /// `trainer diagnose --checkpoint` [default: 250 in the default preset;
+    /// 0, only the latest, in the others].
     #[arg(long, value_name = "EPISODES")]
     keep_checkpoints_every: Option<u64>,
     /// F-MAAC's dissimilarity layer: eq. 16 as written (`paper`), on
@@ -339,11 +342,38 @@ struct TrainArgs {
     /// and store the result in the policy file (0: skip) [one run only].
     #[arg(long, default_value_t = 100)]
     final_eval: usize,
+    /// When the run ends and it kept checkpoints (`--keep-checkpoints-every`;
+    /// the default preset keeps one every 250 episodes): choose among them,
+    /// as `trainer select --max-collisions C` does on as many validation
+    /// episodes as --final-eval's test episodes (its seeds, far from those),
+    /// the highest Score with at most C collisions per episode,
+    /// write it to selected.safetensors and selection.md in the run folder,
+    /// and give that file the final evaluation instead of the last policy
+    /// (`off`: the last policy) [one run only].
+    #[arg(long, value_name = "C", default_value = "30")]
+    final_select: SelectCap,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
     #[command(flatten)]
     env: EnvArgs,
+}
+
+/// `--final-select`: a collision cap, or `off`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SelectCap(Option<f64>);
+
+impl std::str::FromStr for SelectCap {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        if s == "off" {
+            return Ok(Self(None));
+        }
+        match s.parse::<f64>() {
+            Ok(c) if c >= 0.0 && c.is_finite() => Ok(Self(Some(c))),
+            _ => Err(format!("{s:?} is neither `off` nor a number of collisions of at least 0")),
+        }
+    }
 }
 
 /// Where `train`'s settings start.
@@ -357,7 +387,7 @@ enum Preset {
     /// the late collision price of 60 and 10 000 episodes.
     FiveUavPairs,
     /// `TrainConfig::five_uav_pairdrive`: `five-uav-pairs` with
-    /// --pair-drives-cube (the default).
+    /// --pair-drives-cube and --keep-checkpoints-every 250 (the default).
     FiveUavPairdrive,
 }
 
@@ -569,6 +599,30 @@ fn final_eval(policy: &std::path::Path, env: fmaac_core::EnvConfig, episodes: us
         policy.display()
     );
     Ok(())
+}
+
+/// The run's checkpoint chosen on `episodes` validation episodes of 3000
+/// steps from `trainer select`'s validation seed, on the paper's rules of
+/// the run's scene, or None if it kept none.
+fn final_select(
+    run: &std::path::Path,
+    env: &fmaac_core::EnvConfig,
+    cap: f64,
+    episodes: usize,
+    quiet: bool,
+) -> Result<Option<std::path::PathBuf>> {
+    use fmaac_trainer::train::select::{SelectOptions, VALIDATION_SEED, select_in_run};
+    let base = fmaac_core::EnvConfig { episode_len: 3000, ..env.paper_rules() };
+    let opts = SelectOptions { episodes, seed: VALIDATION_SEED, max_collisions: Some(cap), from_episode: 0, quiet };
+    if !quiet {
+        eprintln!("choosing among the kept checkpoints on validation episodes (trainer select --max-collisions {cap})");
+    }
+    let Some((selection, path)) = select_in_run(run, &base, &opts, &burn::tensor::Device::flex())? else {
+        return Ok(None);
+    };
+    println!("\n{}", selection.to_markdown());
+    println!("wrote {} (episode {})", path.display(), selection.candidates[selection.chosen].episodes);
+    Ok(Some(path))
 }
 
 /// The burn device of a `--device` name.
@@ -895,7 +949,11 @@ fn main() -> Result<()> {
                 summary.policy.display()
             );
             if a.final_eval > 0 {
-                final_eval(&summary.policy, env, a.final_eval, a.quiet)?;
+                let chosen = match a.final_select.0 {
+                    Some(cap) => final_select(&out, &env, cap, a.final_eval, a.quiet)?,
+                    None => None,
+                };
+                final_eval(chosen.as_deref().unwrap_or(&summary.policy), env, a.final_eval, a.quiet)?;
             }
         }
         Command::Eval(a) => {

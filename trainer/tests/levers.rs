@@ -200,6 +200,18 @@ fn select_chooses_among_the_kept_checkpoints_on_validation_episodes() {
     let again = eval::evaluate(&env, &policy, ActMode::Greedy, 2, 1_000_000, true).unwrap();
     assert_eq!(again.means, chosen.means);
 
+    // At the end of `trainer train` the same choice is written into the
+    // run folder; a run that kept no checkpoints has nothing to choose.
+    use fmaac_trainer::train::select::{SELECTED, SELECTION_TABLE, select_in_run};
+    let (s2, path) = select_in_run(&d, &base, &opts, &Device::flex()).unwrap().unwrap();
+    assert_eq!((path.clone(), s2.chosen), (d.join(SELECTED), s.chosen));
+    assert_eq!(fmaac_trainer::io::read_policy(&path).unwrap(), file);
+    assert_eq!(std::fs::read_to_string(d.join(SELECTION_TABLE)).unwrap(), s.to_markdown());
+    let (plain, _) = small_run("select-none", |c| c.episodes = 2);
+    assert!(select_in_run(&plain, &base, &opts, &Device::flex()).unwrap().is_none());
+    assert!(!plain.join(SELECTED).exists());
+    std::fs::remove_dir_all(&plain).ok();
+
     // A cap no checkpoint meets takes the fewest collisions and says so;
     // --from-episode leaves the early ones out.
     let strict = SelectOptions { max_collisions: Some(-0.0), from_episode: 4, ..opts.clone() };

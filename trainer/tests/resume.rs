@@ -161,50 +161,52 @@ fn damaged_foreign_or_missing_state_is_a_clear_error() {
     std::fs::remove_dir_all(d).ok();
 }
 
+/// `trainer train` flags for a run small enough for a debug build (2
+/// UAVs, 40-step episodes, small networks) in `out`.
+fn tiny_cli(out: &Path, episodes: u64) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "train",
+        "--preset",
+        "paper",
+        "--algo",
+        "fmaac",
+        "--agents",
+        "2",
+        "--map-size",
+        "4",
+        "--buildings",
+        "1",
+        "--episode-len",
+        "40",
+        "--envs",
+        "1",
+        "--batch",
+        "32",
+        "--steps-per-update",
+        "20",
+        "--buffer",
+        "10000",
+        "--hidden",
+        "16",
+        "--heads",
+        "2",
+        "--quiet",
+        "--out",
+    ]
+    .map(String::from)
+    .to_vec();
+    a.push(out.display().to_string());
+    a.extend(["--episodes".to_string(), episodes.to_string()]);
+    a
+}
+
 #[test]
 fn a_run_killed_at_any_moment_resumes() {
     let d = dir("kill");
     let bin = env!("CARGO_BIN_EXE_trainer");
     let args = |resume: bool, episodes: u64| {
-        let mut a: Vec<String> = [
-            "train",
-            "--preset",
-            "paper",
-            "--algo",
-            "fmaac",
-            "--agents",
-            "2",
-            "--map-size",
-            "4",
-            "--buildings",
-            "1",
-            "--episode-len",
-            "40",
-            "--envs",
-            "1",
-            "--batch",
-            "32",
-            "--steps-per-update",
-            "20",
-            "--buffer",
-            "10000",
-            "--hidden",
-            "16",
-            "--heads",
-            "2",
-            "--checkpoint-every",
-            "1",
-            "--final-eval",
-            "2",
-            "--quiet",
-            "--out",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        a.push(d.display().to_string());
-        a.push("--episodes".into());
-        a.push(episodes.to_string());
+        let mut a = tiny_cli(&d, episodes);
+        a.extend(["--checkpoint-every", "1", "--final-eval", "2"].map(String::from));
         if resume {
             a.push("--resume".into());
         }
@@ -254,4 +256,44 @@ fn a_run_killed_at_any_moment_resumes() {
     let logged = episodes_logged(&d);
     assert_eq!(logged, (1..=after).collect::<Vec<_>>(), "every episode logged once");
     std::fs::remove_dir_all(d).ok();
+}
+
+/// A run that kept checkpoints ends by choosing one on validation episodes
+/// (`--final-select`), writing it beside the run's last policy, and giving
+/// the chosen file the final evaluation; `off` evaluates the last policy.
+#[test]
+fn a_finished_run_tests_the_checkpoint_chosen_on_validation_episodes() {
+    use fmaac_trainer::train::select::{SELECTED, SELECTION_TABLE};
+    let bin = env!("CARGO_BIN_EXE_trainer");
+    let d = dir("final-select");
+    let mut args = tiny_cli(&d, 4);
+    args.extend(["--keep-checkpoints-every", "2", "--final-eval", "2", "--final-select", "30"].map(String::from));
+    let out = Command::new(bin).args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for label in ["rule: highest Score with at most 30 collisions", "chosen", "heuristic", SELECTED] {
+        assert!(text.contains(label), "{label} missing from:\n{text}");
+    }
+    let chosen = fmaac_trainer::io::read_policy(&d.join(SELECTED)).unwrap();
+    assert_eq!(chosen.meta.eval.map(|e| (e.episodes, e.steps)), Some((2, 3000)));
+    assert!([2, 4].contains(&chosen.meta.episodes), "{}", chosen.meta.episodes);
+    assert!(std::fs::read_to_string(d.join(SELECTION_TABLE)).unwrap().contains("| 2 |"));
+    let last = fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
+    assert!(last.meta.eval.is_none(), "the last policy is not the one tested");
+    std::fs::remove_dir_all(&d).ok();
+
+    let d = dir("final-select-off");
+    let mut args = tiny_cli(&d, 2);
+    args.extend(["--keep-checkpoints-every", "1", "--final-eval", "1", "--final-select", "off"].map(String::from));
+    let out = Command::new(bin).args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!d.join(SELECTED).exists());
+    assert!(fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap().meta.eval.is_some());
+    std::fs::remove_dir_all(&d).ok();
+
+    let mut args = tiny_cli(&dir("final-select-bad"), 1);
+    args.extend(["--final-select", "many"].map(String::from));
+    let out = Command::new(bin).args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("neither `off` nor a number"), "{err}");
 }

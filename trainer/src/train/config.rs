@@ -324,15 +324,20 @@ impl TrainConfig {
     }
 
     /// The default protocol of `trainer train` (docs/results, "The pair
-    /// paid for its cube"): [`Self::five_uav_pairs`] with
-    /// [`EnvConfig::pair_drives_cube`], so a big cube's two holders are paid
-    /// for the cube's approach to its destination. Over 3 seeds its MAAC
-    /// runs meet the five-UAV task's three bars (big cargo in pairs, at
-    /// most 30 collisions per 3000 steps, the planner's Score); a run is
-    /// 20-30 minutes of one core.
+    /// paid for its cube" and "A checkpoint every 250 episodes"):
+    /// [`Self::five_uav_pairs`] with [`EnvConfig::pair_drives_cube`], so a
+    /// big cube's two holders are paid for the cube's approach to its
+    /// destination, and a checkpoint kept every 250 episodes for `trainer
+    /// train` to choose from on validation episodes when the run ends (the
+    /// kept files change nothing in training). Over 3 seeds, each run's
+    /// choice meets the five-UAV task's three bars (big cargo in pairs, at
+    /// most 30 collisions per 3000 steps, the planner's Score) with MAAC
+    /// and with F-MAAC; a run is 25-70 minutes of one core, by learner and
+    /// host.
     pub fn five_uav_pairdrive(algo: Algo) -> Self {
         let mut c = Self::five_uav_pairs(algo);
         c.env.pair_drives_cube = true;
+        c.keep_checkpoints_every = 250;
         c
     }
 
@@ -624,8 +629,9 @@ mod tests {
         }
     }
 
-    /// The default preset is the pairs preset with the pair lever, and
-    /// nothing else.
+    /// The default preset is the pairs preset with the pair lever and kept
+    /// checkpoints, and nothing else: it trains as the pairs preset with
+    /// `--pair-drives-cube` does.
     #[test]
     fn the_pairdrive_preset_is_the_pairs_preset_with_the_pair_lever() {
         for algo in [Algo::Maac, Algo::Fmaac, Algo::Mappo, Algo::Ddpg] {
@@ -633,7 +639,13 @@ mod tests {
             c.validate().unwrap();
             let pairs = TrainConfig::five_uav_pairs(algo);
             assert!(c.env.pair_drives_cube && !pairs.env.pair_drives_cube);
-            assert_eq!(c, TrainConfig { env: EnvConfig { pair_drives_cube: true, ..pairs.env.clone() }, ..pairs });
+            assert_eq!((c.keep_checkpoints_every, pairs.keep_checkpoints_every), (250, 0));
+            let same = TrainConfig {
+                env: EnvConfig { pair_drives_cube: true, ..pairs.env.clone() },
+                keep_checkpoints_every: 250,
+                ..pairs
+            };
+            assert_eq!(c, same);
         }
     }
 

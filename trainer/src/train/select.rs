@@ -164,6 +164,33 @@ pub fn select(dir: &Path, base: &EnvConfig, opts: &SelectOptions, device: &Devic
     Ok((selection, file))
 }
 
+/// Where [`select_in_run`] writes the chosen policy file, in the run folder.
+pub const SELECTED: &str = "selected.safetensors";
+/// Where [`select_in_run`] writes the validation table, in the run folder.
+pub const SELECTION_TABLE: &str = "selection.md";
+
+/// The end of a `trainer train` run that kept checkpoints: [`select`] on
+/// `base` with `opts`, the chosen policy written to [`SELECTED`] and the
+/// table to [`SELECTION_TABLE`] in the run folder (both replaced: they
+/// follow from the run's files), so that the run's own evaluation tests
+/// the checkpoint chosen on validation episodes rather than wherever the
+/// run stopped. None if the run kept no checkpoints beside its latest.
+pub fn select_in_run(
+    dir: &Path,
+    base: &EnvConfig,
+    opts: &SelectOptions,
+    device: &Device,
+) -> Result<Option<(Selection, PathBuf)>> {
+    if kept_checkpoints(dir)?.is_empty() {
+        return Ok(None);
+    }
+    let (selection, file) = select(dir, base, opts, device)?;
+    let out = dir.join(SELECTED);
+    crate::io::write_policy(&out, &file)?;
+    crate::io::write_atomic(&dir.join(SELECTION_TABLE), selection.to_markdown().as_bytes())?;
+    Ok(Some((selection, out)))
+}
+
 impl Selection {
     /// A markdown table of the candidates, the chosen one marked.
     pub fn to_markdown(&self) -> String {
