@@ -154,7 +154,8 @@ struct TrainArgs {
     #[arg(long, value_enum, default_value_t = Preset::FiveUavPairdrive)]
     preset: Preset,
     /// Run folder: config.json, metrics.jsonl, checkpoint.safetensors,
-    /// policy.safetensors [default: runs/ALGO-sSEED].
+    /// policy.safetensors (and, with kept checkpoints, checkpoints/,
+    /// selected.safetensors, selection.md) [default: runs/ALGO-sSEED].
     #[arg(long)]
     out: Option<std::path::PathBuf>,
     /// Continue the run in --out from its last checkpoint, with its own
