@@ -573,13 +573,10 @@ struct ImitateArgs {
     env: EnvArgs,
 }
 
-/// The paper's evaluation of a finished run's policy (greedy, 3000 steps,
-/// seeds 0..episodes) beside the planner and random play on the same
+/// The paper's evaluation of a finished run's policy (greedy, on `base`
+/// from [`final_scene`], seeds 0..episodes) beside the planner and random play on the same
 /// episodes, stored in the policy file and printed with how to watch it.
-fn final_eval(policy: &std::path::Path, env: fmaac_core::EnvConfig, episodes: usize, quiet: bool) -> Result<()> {
-    // The paper's rules for all three: a file trained with an observation
-    // lever turns it back on for its own actors only.
-    let base = fmaac_core::EnvConfig { episode_len: 3000, ..env.paper_rules() };
+fn final_eval(policy: &std::path::Path, base: &fmaac_core::EnvConfig, episodes: usize, quiet: bool) -> Result<()> {
     let mut reports = Vec::new();
     for spec in [eval::PolicySpec::File(policy.to_path_buf()), eval::PolicySpec::Heuristic, eval::PolicySpec::Random] {
         let loaded = spec.load()?;
@@ -602,23 +599,28 @@ fn final_eval(policy: &std::path::Path, env: fmaac_core::EnvConfig, episodes: us
     Ok(())
 }
 
-/// The run's checkpoint chosen on `episodes` validation episodes of 3000
-/// steps from `trainer select`'s validation seed, on the paper's rules of
-/// the run's scene, or None if it kept none.
+/// The scene of a finished run's choice and test: the run's, 3000 steps,
+/// on the paper's rules (a file trained with an observation lever turns it
+/// back on for its own actors only).
+fn final_scene(env: &fmaac_core::EnvConfig) -> fmaac_core::EnvConfig {
+    fmaac_core::EnvConfig { episode_len: 3000, ..env.paper_rules() }
+}
+
+/// The run's checkpoint chosen on `episodes` validation episodes of `base`
+/// from `trainer select`'s validation seed, or None if it kept none.
 fn final_select(
     run: &std::path::Path,
-    env: &fmaac_core::EnvConfig,
+    base: &fmaac_core::EnvConfig,
     cap: f64,
     episodes: usize,
     quiet: bool,
 ) -> Result<Option<std::path::PathBuf>> {
     use fmaac_trainer::train::select::{SelectOptions, VALIDATION_SEED, select_in_run};
-    let base = fmaac_core::EnvConfig { episode_len: 3000, ..env.paper_rules() };
     let opts = SelectOptions { episodes, seed: VALIDATION_SEED, max_collisions: Some(cap), from_episode: 0, quiet };
     if !quiet {
         eprintln!("choosing among the kept checkpoints on validation episodes (trainer select --max-collisions {cap})");
     }
-    let Some((selection, path)) = select_in_run(run, &base, &opts, &burn::tensor::Device::flex())? else {
+    let Some((selection, path)) = select_in_run(run, base, &opts, &burn::tensor::Device::flex())? else {
         return Ok(None);
     };
     println!("\n{}", selection.to_markdown());
@@ -950,11 +952,12 @@ fn main() -> Result<()> {
                 summary.policy.display()
             );
             if a.final_eval > 0 {
+                let scene = final_scene(&env);
                 let chosen = match a.final_select.0 {
-                    Some(cap) => final_select(&out, &env, cap, a.final_eval, a.quiet)?,
+                    Some(cap) => final_select(&out, &scene, cap, a.final_eval, a.quiet)?,
                     None => None,
                 };
-                final_eval(chosen.as_deref().unwrap_or(&summary.policy), env, a.final_eval, a.quiet)?;
+                final_eval(chosen.as_deref().unwrap_or(&summary.policy), &scene, a.final_eval, a.quiet)?;
             }
         }
         Command::Eval(a) => {
