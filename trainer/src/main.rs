@@ -1231,12 +1231,15 @@ mod tests {
     }
 
     /// A bare `trainer train` runs the documented pairs protocol with the
-    /// pair lever, and `--preset paper` still runs the paper's.
+    /// pair lever and its kept checkpoints, and `--preset paper` still runs
+    /// the paper's.
     #[test]
     fn train_defaults_to_the_pairdrive_protocol_and_keeps_the_papers() {
         let default = train_config(&[]);
-        assert_eq!(default, train_config(&["--preset", "five-uav-pairs", "--pair-drives-cube"]));
+        let spelled_out = ["--preset", "five-uav-pairs", "--pair-drives-cube", "--keep-checkpoints-every", "250"];
+        assert_eq!(default, train_config(&spelled_out));
         assert!(default.env.pair_drives_cube && default.episodes == 10_000 && default.decision_period == 5);
+        assert_eq!(default.keep_checkpoints_every, 250);
         assert_eq!(default.algo, Algo::Fmaac);
         let paper = train_config(&["--preset", "paper"]);
         assert_eq!(paper, TrainConfig { env: paper.env.clone(), ..TrainConfig::paper(Algo::Fmaac) });
