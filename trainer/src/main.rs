@@ -140,7 +140,8 @@ struct TrainArgs {
     algo: Algo,
     /// The settings every other flag starts from: `five-uav-pairdrive`
     /// (the best 5-UAV protocol so far: `five-uav-pairs` with
-    /// --pair-drives-cube and --keep-checkpoints-every 250, the run's
+    /// --pair-drives-cube, --team-reward 0 and --keep-checkpoints-every
+    /// 250, the run's
     /// choice among them tested at its end (--final-select); 10 000
     /// episodes, 25-70 minutes of one core by learner and host),
     /// `paper` (Table 5 and the reference code: 20 000 episodes),
@@ -388,7 +389,8 @@ enum Preset {
     /// the late collision price of 60 and 10 000 episodes.
     FiveUavPairs,
     /// `TrainConfig::five_uav_pairdrive`: `five-uav-pairs` with
-    /// --pair-drives-cube and --keep-checkpoints-every 250 (the default).
+    /// --pair-drives-cube, --team-reward 0 and --keep-checkpoints-every 250
+    /// (the default).
     FiveUavPairdrive,
 }
 
@@ -1231,15 +1233,15 @@ mod tests {
     }
 
     /// A bare `trainer train` runs the documented pairs protocol with the
-    /// pair lever and its kept checkpoints, and `--preset paper` still runs
-    /// the paper's.
+    /// pair lever, team reward off and its kept checkpoints, and `--preset
+    /// paper` still runs the paper's.
     #[test]
     fn train_defaults_to_the_pairdrive_protocol_and_keeps_the_papers() {
         let default = train_config(&[]);
-        let spelled_out = ["--preset", "five-uav-pairs", "--pair-drives-cube", "--keep-checkpoints-every", "250"];
-        assert_eq!(default, train_config(&spelled_out));
+        let spelled_out = "--preset five-uav-pairs --pair-drives-cube --team-reward 0 --keep-checkpoints-every 250";
+        assert_eq!(default, train_config(&spelled_out.split(' ').collect::<Vec<_>>()));
         assert!(default.env.pair_drives_cube && default.episodes == 10_000 && default.decision_period == 5);
-        assert_eq!(default.keep_checkpoints_every, 250);
+        assert_eq!((default.team_reward, default.keep_checkpoints_every), (0.0, 250));
         assert_eq!(default.algo, Algo::Fmaac);
         let paper = train_config(&["--preset", "paper"]);
         assert_eq!(paper, TrainConfig { env: paper.env.clone(), ..TrainConfig::paper(Algo::Fmaac) });

@@ -324,10 +324,13 @@ impl TrainConfig {
     }
 
     /// The default protocol of `trainer train` (docs/results, "The pair
-    /// paid for its cube" and "A checkpoint every 250 episodes"):
-    /// [`Self::five_uav_pairs`] with [`EnvConfig::pair_drives_cube`], so a
-    /// big cube's two holders are paid for the cube's approach to its
-    /// destination, and a checkpoint kept every 250 episodes for `trainer
+    /// paid for its cube", "A checkpoint every 250 episodes" and "Team
+    /// reward off"): [`Self::five_uav_pairs`] with
+    /// [`EnvConfig::pair_drives_cube`], so a big cube's two holders are
+    /// paid for the cube's approach to its destination; without team reward
+    /// mixing (each UAV learns from its own reward, as in the paper: with
+    /// the pair paid for its cube the mixing no longer helped either
+    /// learner); and a checkpoint kept every 250 episodes for `trainer
     /// train` to choose from on validation episodes when the run ends (the
     /// kept files change nothing in training). Over 3 seeds, each run's
     /// choice meets the five-UAV task's three bars (big cargo in pairs, at
@@ -337,6 +340,7 @@ impl TrainConfig {
     pub fn five_uav_pairdrive(algo: Algo) -> Self {
         let mut c = Self::five_uav_pairs(algo);
         c.env.pair_drives_cube = true;
+        c.team_reward = 0.0;
         c.keep_checkpoints_every = 250;
         c
     }
@@ -629,9 +633,9 @@ mod tests {
         }
     }
 
-    /// The default preset is the pairs preset with the pair lever and kept
-    /// checkpoints, and nothing else: it trains as the pairs preset with
-    /// `--pair-drives-cube` does.
+    /// The default preset is the pairs preset with the pair lever, team
+    /// reward off and kept checkpoints, and nothing else: it trains as the
+    /// pairs preset with `--pair-drives-cube --team-reward 0` does.
     #[test]
     fn the_pairdrive_preset_is_the_pairs_preset_with_the_pair_lever() {
         for algo in [Algo::Maac, Algo::Fmaac, Algo::Mappo, Algo::Ddpg] {
@@ -639,9 +643,11 @@ mod tests {
             c.validate().unwrap();
             let pairs = TrainConfig::five_uav_pairs(algo);
             assert!(c.env.pair_drives_cube && !pairs.env.pair_drives_cube);
+            assert_eq!((c.team_reward, pairs.team_reward), (0.0, 0.5));
             assert_eq!((c.keep_checkpoints_every, pairs.keep_checkpoints_every), (250, 0));
             let same = TrainConfig {
                 env: EnvConfig { pair_drives_cube: true, ..pairs.env.clone() },
+                team_reward: 0.0,
                 keep_checkpoints_every: 250,
                 ..pairs
             };
