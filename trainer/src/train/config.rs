@@ -325,7 +325,7 @@ impl TrainConfig {
 
     /// The default protocol of `trainer train` (docs/results, "The pair
     /// paid for its cube", "A checkpoint every 250 episodes" and "Team
-    /// reward off"): [`Self::five_uav_pairs`] with
+    /// reward off with F-MAAC too"): [`Self::five_uav_pairs`] with
     /// [`EnvConfig::pair_drives_cube`], so a big cube's two holders are
     /// paid for the cube's approach to its destination; without team reward
     /// mixing (each UAV learns from its own reward, as in the paper: with
