@@ -141,9 +141,9 @@ struct TrainArgs {
     /// The settings every other flag starts from: `five-uav-pairdrive`
     /// (the best 5-UAV protocol so far: `five-uav-pairs` with
     /// --pair-drives-cube, --team-reward 0 and --keep-checkpoints-every
-    /// 250, the run's
-    /// choice among them tested at its end (--final-select); 10 000
-    /// episodes, 25-70 minutes of one core by learner and host),
+    /// 250, the run's choice among them tested at its end
+    /// (--final-select); 10 000 episodes, 25-70 minutes of one core by
+    /// learner and host),
     /// `paper` (Table 5 and the reference code: 20 000 episodes),
     /// `five-uav` (the protocol that first learned the 5-UAV scene here: a
     /// decision every 5 steps, team reward 0.5, 3-step targets, shared

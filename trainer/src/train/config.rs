@@ -332,11 +332,11 @@ impl TrainConfig {
     /// the pair paid for its cube the mixing no longer helped either
     /// learner); and a checkpoint kept every 250 episodes for `trainer
     /// train` to choose from on validation episodes when the run ends (the
-    /// kept files change nothing in training). Over 3 seeds, each run's
-    /// choice meets the five-UAV task's three bars (big cargo in pairs, at
-    /// most 30 collisions per 3000 steps, the planner's Score) with MAAC
-    /// and with F-MAAC; a run is 25-70 minutes of one core, by learner and
-    /// host.
+    /// kept files change nothing in training). The mean of the runs'
+    /// choices over 3 seeds meets the five-UAV task's three bars (big cargo
+    /// in pairs, at most 30 collisions per 3000 steps, the planner's Score)
+    /// with MAAC and with F-MAAC; a run is 25-70 minutes of one core, by
+    /// learner and host.
     pub fn five_uav_pairdrive(algo: Algo) -> Self {
         let mut c = Self::five_uav_pairs(algo);
         c.env.pair_drives_cube = true;
