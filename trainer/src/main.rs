@@ -308,11 +308,19 @@ struct TrainArgs {
     /// shared.
     #[arg(long)]
     share: bool,
+    /// One actor and critic part per UAV, as in the paper, where the preset
+    /// shares them (MAAC, F-MAAC): the ablation's "sharing off".
+    #[arg(long, conflicts_with = "share")]
+    no_share: bool,
     /// Learn the entropy weight alpha toward this mean policy entropy in
     /// nats (MAAC, F-MAAC; ln 7 = 1.95 is uniform) [default: fixed alpha
     /// = 1 / reward scale].
     #[arg(long, value_name = "NATS")]
     target_entropy: Option<f64>,
+    /// Keep alpha fixed at 1 / reward scale, as in the paper, where the
+    /// preset learns it (MAAC, F-MAAC): the ablation's "temperature fixed".
+    #[arg(long, conflicts_with = "target_entropy")]
+    fixed_temperature: bool,
     /// The shared actor of MAPPO and IPPO: `maac` (the MLP) or `fusion`
     /// (F-MAAC's sensor fusion) [default: maac].
     #[arg(long, value_enum)]
@@ -455,7 +463,9 @@ impl TrainArgs {
                     ("--critic-weight-decay", self.critic_weight_decay.is_some()),
                     ("--attention-reg", self.attention_reg.is_some()),
                     ("--target-entropy", self.target_entropy.is_some()),
+                    ("--fixed-temperature", self.fixed_temperature),
                     ("--share (MAPPO's one actor is always shared)", self.share),
+                    ("--no-share (MAPPO's one actor is always shared)", self.no_share),
                     ("--steps-per-update", self.steps_per_update.is_some()),
                     ("--updates-per-cycle", self.updates_per_cycle.is_some()),
                     ("--batch", self.batch.is_some()),
@@ -490,9 +500,12 @@ impl TrainArgs {
                 set!(heads <- heads in h);
                 set!(critic_weight_decay <- critic_weight_decay in h);
                 set!(attention_reg <- attention_reg in h);
-                h.shared |= self.share;
+                h.shared = (h.shared || self.share) && !self.no_share;
                 if self.target_entropy.is_some() {
                     h.target_entropy = self.target_entropy;
+                }
+                if self.fixed_temperature {
+                    h.target_entropy = None;
                 }
             }
             Hyper::Ddpg(h) => {
@@ -501,7 +514,9 @@ impl TrainArgs {
                     ("--reward-scale", self.reward_scale.is_some()),
                     ("--heads", self.heads.is_some()),
                     ("--share", self.share),
+                    ("--no-share", self.no_share),
                     ("--target-entropy", self.target_entropy.is_some()),
+                    ("--fixed-temperature", self.fixed_temperature),
                     ("--critic-weight-decay", self.critic_weight_decay.is_some()),
                     ("--attention-reg", self.attention_reg.is_some()),
                 ];
@@ -1250,5 +1265,29 @@ mod tests {
         // The scene's flags apply over the preset's, which keeps its lever.
         let small = train_config(&["--agents", "3", "--buildings", "0"]);
         assert!(small.env.pair_drives_cube && small.env.num_agents == 3 && small.env.num_buildings == 0);
+    }
+
+    /// The ablation's off-switches undo exactly the preset's sharing and
+    /// learned temperature, and say so when asked of a learner without them.
+    #[test]
+    fn no_share_and_fixed_temperature_switch_off_the_presets_levers() {
+        let maac = |c: TrainConfig| match c.hyper {
+            Hyper::Maac(h) => h,
+            _ => unreachable!("F-MAAC is a MAAC learner"),
+        };
+        let default = maac(train_config(&[]));
+        assert!(default.shared && default.target_entropy == Some(1.0));
+        let no_share = maac(train_config(&["--no-share"]));
+        assert_eq!(no_share, fmaac_trainer::maac::MaacHyper { shared: false, ..default.clone() });
+        let fixed = maac(train_config(&["--fixed-temperature"]));
+        assert_eq!(fixed, fmaac_trainer::maac::MaacHyper { target_entropy: None, ..default });
+        let argv =
+            |args: &[&'static str]| ["trainer", "train"].into_iter().chain(args.iter().copied()).collect::<Vec<_>>();
+        assert!(Cli::try_parse_from(argv(&["--share", "--no-share"])).is_err());
+        assert!(Cli::try_parse_from(argv(&["--target-entropy", "1", "--fixed-temperature"])).is_err());
+        let Command::Train(t) = Cli::try_parse_from(argv(&["--algo", "ddpg", "--no-share"])).unwrap().command else {
+            unreachable!("a train command")
+        };
+        assert!(t.config().unwrap_err().to_string().contains("--no-share"));
     }
 }
