@@ -1240,11 +1240,16 @@ fn main() -> Result<()> {
 mod tests {
     use super::*;
 
+    /// `trainer train ARGS`, parsed.
+    fn train_args(args: &[&str]) -> Result<Box<TrainArgs>, clap::Error> {
+        let argv = ["trainer", "train"].into_iter().chain(args.iter().copied());
+        let Command::Train(t) = Cli::try_parse_from(argv)?.command else { unreachable!("a train command") };
+        Ok(t)
+    }
+
     /// `trainer train ARGS`'s resolved config.
     fn train_config(args: &[&str]) -> TrainConfig {
-        let argv = ["trainer", "train"].into_iter().chain(args.iter().copied());
-        let Command::Train(t) = Cli::try_parse_from(argv).unwrap().command else { unreachable!("a train command") };
-        t.config().unwrap()
+        train_args(args).unwrap().config().unwrap()
     }
 
     /// A bare `trainer train` runs the documented pairs protocol with the
@@ -1281,13 +1286,9 @@ mod tests {
         assert_eq!(no_share, fmaac_trainer::maac::MaacHyper { shared: false, ..default.clone() });
         let fixed = maac(train_config(&["--fixed-temperature"]));
         assert_eq!(fixed, fmaac_trainer::maac::MaacHyper { target_entropy: None, ..default });
-        let argv =
-            |args: &[&'static str]| ["trainer", "train"].into_iter().chain(args.iter().copied()).collect::<Vec<_>>();
-        assert!(Cli::try_parse_from(argv(&["--share", "--no-share"])).is_err());
-        assert!(Cli::try_parse_from(argv(&["--target-entropy", "1", "--fixed-temperature"])).is_err());
-        let Command::Train(t) = Cli::try_parse_from(argv(&["--algo", "ddpg", "--no-share"])).unwrap().command else {
-            unreachable!("a train command")
-        };
-        assert!(t.config().unwrap_err().to_string().contains("--no-share"));
+        assert!(train_args(&["--share", "--no-share"]).is_err());
+        assert!(train_args(&["--target-entropy", "1", "--fixed-temperature"]).is_err());
+        let ddpg = train_args(&["--algo", "ddpg", "--no-share"]).unwrap();
+        assert!(ddpg.config().unwrap_err().to_string().contains("--no-share"));
     }
 }
