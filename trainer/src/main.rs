@@ -281,7 +281,8 @@ struct TrainArgs {
     #[arg(long, value_name = "W")]
     team_reward: Option<f64>,
     /// A training-only charge per collision, on top of the env's -10;
-    /// evaluation still scores the env's own rewards [default: 0].
+    /// evaluation still scores the env's own rewards. 0 switches off a
+    /// preset's charge with its schedule [default: 0].
     #[arg(long, value_name = "C")]
     collision_penalty: Option<f64>,
     /// The first episode (0-based) that pays --collision-penalty
@@ -541,6 +542,13 @@ impl TrainArgs {
         set!(collision_penalty <- collision_penalty);
         set!(collision_penalty_from <- collision_penalty_from);
         set!(collision_penalty_ramp <- collision_penalty_ramp);
+        // `--collision-penalty 0` switches the preset's charge off, its
+        // schedule with it, unless the schedule is asked for as well (which
+        // `validate` then refuses).
+        if self.collision_penalty == Some(0.0) {
+            c.collision_penalty_from = self.collision_penalty_from.unwrap_or(0);
+            c.collision_penalty_ramp = self.collision_penalty_ramp.unwrap_or(0);
+        }
         set!(big_bonus <- big_bonus);
         if self.train_max_small.is_some() {
             c.train_max_small = self.train_max_small;
@@ -1290,5 +1298,19 @@ mod tests {
         assert!(train_args(&["--target-entropy", "1", "--fixed-temperature"]).is_err());
         let ddpg = train_args(&["--algo", "ddpg", "--no-share"]).unwrap();
         assert!(ddpg.config().unwrap_err().to_string().contains("--no-share"));
+    }
+
+    /// `--collision-penalty 0` drops the preset's late charge, schedule and
+    /// all, and nothing else; a schedule asked for beside it is refused.
+    #[test]
+    fn collision_penalty_zero_switches_off_the_presets_charge() {
+        let default = train_config(&[]);
+        assert!(default.collision_penalty > 0.0 && default.collision_penalty_from > 0);
+        let off = train_config(&["--collision-penalty", "0"]);
+        let expected =
+            TrainConfig { collision_penalty: 0.0, collision_penalty_from: 0, collision_penalty_ramp: 0, ..default };
+        assert_eq!(off, expected);
+        let scheduled = train_args(&["--collision-penalty", "0", "--collision-penalty-from", "100"]).unwrap();
+        assert!(scheduled.config().unwrap_err().to_string().contains("--collision-penalty-from"));
     }
 }

@@ -455,7 +455,10 @@ impl TrainConfig {
             bail!("big_bonus must be between 0 and 1000, got {}", self.big_bonus);
         }
         if self.collision_penalty == 0.0 && (self.collision_penalty_from > 0 || self.collision_penalty_ramp > 0) {
-            bail!("collision_penalty_from and collision_penalty_ramp schedule collision_penalty, which is 0");
+            bail!(
+                "collision_penalty_from and collision_penalty_ramp (--collision-penalty-from, --collision-penalty-ramp) \
+                 schedule a collision charge, but collision_penalty (--collision-penalty) is 0"
+            );
         }
         match (&self.hyper, self.algo) {
             (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
