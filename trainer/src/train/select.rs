@@ -220,7 +220,36 @@ impl Selection {
                 c.episodes, m.score_mean, m.small_mean, m.big_mean, m.collisions_mean, m.score_per_1000m_mean
             ));
         }
+        if let Some(note) = self.left_out_by_cap() {
+            s.push_str(&format!("\n{note}\n"));
+        }
         s
+    }
+
+    /// A note when the cap left out a checkpoint that scores more than the
+    /// choice: how many collide over it, and the best of those. A run that
+    /// never got under the cap (one trained without a collision price, say)
+    /// ends with an early, untrained choice, and should not be read from
+    /// that choice alone. None without a cap or when nothing better was
+    /// left out.
+    pub fn left_out_by_cap(&self) -> Option<String> {
+        let cap = self.max_collisions?;
+        let chosen = &self.candidates.get(self.chosen)?.means;
+        let over: Vec<&Candidate> = self.candidates.iter().filter(|c| c.means.collisions_mean > cap).collect();
+        let best = over.iter().max_by(|a, b| a.means.score_mean.total_cmp(&b.means.score_mean))?;
+        (best.means.score_mean > chosen.score_mean).then(|| {
+            format!(
+                "Left out by the cap: {} of {} checkpoints collide more than {cap} times per episode; the best of them, \
+                 episode {} (Score {:.2}, {:.1} collisions), scores more than the choice ({:.2}). `trainer select RUN \
+                 --max-collisions C` chooses again; `trainer train --final-select off` ends with the last policy.",
+                over.len(),
+                self.candidates.len(),
+                best.episodes,
+                best.means.score_mean,
+                best.means.collisions_mean,
+                chosen.score_mean
+            )
+        })
     }
 }
 
@@ -248,6 +277,40 @@ mod tests {
         assert_eq!(choose(&means, None), Some((1, true)), "no cap: the best Score");
         assert_eq!(choose(&means, Some(5.0)), Some((3, false)), "none within: the fewest collisions");
         assert_eq!(choose(&[], Some(5.0)), None);
+    }
+
+    /// The note names the best checkpoint over the cap only when it
+    /// scores more than the choice, and never without a cap.
+    #[test]
+    fn the_table_says_what_the_cap_left_out() {
+        let means = [m(1.0, 8.0), m(90.0, 280.0), m(100.0, 300.0), m(0.5, 40.0)];
+        let (chosen, within_cap) = choose(&means, Some(30.0)).unwrap();
+        let candidates = means
+            .iter()
+            .enumerate()
+            .map(|(i, m)| Candidate {
+                checkpoint: PathBuf::from(format!("c{i}")),
+                episodes: 250 * (i as u64 + 1),
+                means: m.clone(),
+            })
+            .collect();
+        let mut selection = Selection {
+            run: PathBuf::from("runs/x"),
+            seed: VALIDATION_SEED,
+            env: EnvConfig::default(),
+            max_collisions: Some(30.0),
+            candidates,
+            chosen,
+            within_cap,
+        };
+        let note = selection.left_out_by_cap().expect("two checkpoints over the cap score more");
+        assert!(note.contains("3 of 4 checkpoints") && note.contains("episode 750 (Score 100.00"), "{note}");
+        assert!(selection.to_markdown().ends_with(&format!("{note}\n")));
+        selection.chosen = 2;
+        assert_eq!(selection.left_out_by_cap(), None, "nothing left out scores more");
+        selection.max_collisions = None;
+        assert_eq!(selection.left_out_by_cap(), None);
+        assert!(!selection.to_markdown().contains("Left out"));
     }
 
     #[test]
