@@ -240,8 +240,8 @@ impl Selection {
         (best.means.score_mean > chosen.score_mean).then(|| {
             format!(
                 "Left out by the cap: {} of {} checkpoints collide more than {cap} times per episode; the best of them, \
-                 episode {} (Score {:.2}, {:.1} collisions), scores more than the choice ({:.2}). `trainer select RUN \
-                 --max-collisions C` chooses again; `trainer train --final-select off` ends with the last policy.",
+                 episode {} (Score {:.2}, {:.1} collisions), scores more than the choice ({:.2}). `trainer select RUN --out \
+                 FILE --max-collisions C` chooses again; `trainer train --final-select off` ends with the last policy.",
                 over.len(),
                 self.candidates.len(),
                 best.episodes,
