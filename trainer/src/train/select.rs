@@ -79,8 +79,7 @@ pub struct Selection {
 /// none is, the fewest collisions (then the higher Score), flagged
 /// `false`. None only for no candidates.
 pub fn choose(means: &[EvalSummary], max_collisions: Option<f64>) -> Option<(usize, bool)> {
-    let within = |m: &EvalSummary| max_collisions.is_none_or(|cap| m.collisions_mean <= cap);
-    let best = means.iter().enumerate().filter(|(_, m)| within(m)).fold(
+    let best = means.iter().enumerate().filter(|(_, m)| within(m, max_collisions)).fold(
         None,
         |best: Option<(usize, &EvalSummary)>, (i, m)| match best {
             Some((_, b)) if b.score_mean >= m.score_mean => best,
@@ -94,6 +93,12 @@ pub fn choose(means: &[EvalSummary], max_collisions: Option<f64>) -> Option<(usi
         a.collisions_mean.total_cmp(&b.collisions_mean).then(b.score_mean.total_cmp(&a.score_mean))
     })?;
     Some((fewest.0, false))
+}
+
+/// Whether `m`'s mean collisions are at most `max_collisions` (any, without
+/// a cap): the rule's test, shared by [`choose`] and the table's note.
+fn within(m: &EvalSummary, max_collisions: Option<f64>) -> bool {
+    max_collisions.is_none_or(|cap| m.collisions_mean <= cap)
 }
 
 /// The run's kept checkpoints, in episode order, and its latest.
@@ -235,7 +240,7 @@ impl Selection {
     pub fn left_out_by_cap(&self) -> Option<String> {
         let cap = self.max_collisions?;
         let chosen = &self.candidates.get(self.chosen)?.means;
-        let over: Vec<&Candidate> = self.candidates.iter().filter(|c| c.means.collisions_mean > cap).collect();
+        let over: Vec<&Candidate> = self.candidates.iter().filter(|c| !within(&c.means, Some(cap))).collect();
         let best = over.iter().max_by(|a, b| a.means.score_mean.total_cmp(&b.means.score_mean))?;
         (best.means.score_mean > chosen.score_mean).then(|| {
             format!(
