@@ -26,6 +26,16 @@ the issue's "difference between them and its confidence interval".
     scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
         --versus fmaac-pairs-pairdrive maac-pairs-pairdrive
 
+With `--ablation SPEC` it prints the ablation table: for each lever that
+SPEC (a JSON list, docs/results/ablation.json) names with the protocol it
+is on in and the one it is off in, both sides' seed means of every
+measure, the worst seed's Score, and on minus off of Score, big cargo and
+collisions with Welch's 95% interval. The table is generated so that a
+new run changes it by a line of SPEC, never by hand-copied figures.
+
+    scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
+        --ablation docs/results/ablation.json
+
 Needs only the standard library.
 """
 
@@ -202,12 +212,73 @@ def versus(found: dict, a: str, b: str) -> None:
               f"| {f(diff)} ({f(lo)} to {f(hi)}) | {rel} |")
 
 
+def interval(xs: list[float], ys: list[float], digits: int) -> str:
+    """A - B with Welch's 95% interval, or the difference alone where a
+    side has one seed (no spread to build an interval from)."""
+    f = lambda v: f"{v:+.{digits}f}"
+    if len(xs) < 2 or len(ys) < 2:
+        return f"{f(statistics.mean(xs) - statistics.mean(ys))} (one seed: no interval)"
+    diff, lo, hi = welch(xs, ys)
+    return f"{f(diff)} ({f(lo)} to {f(hi)})"
+
+
+ABLATION_KEYS = ("lever", "learner", "measured_in", "on", "off")
+
+
+def read_ablation(path: str) -> list[dict]:
+    """The ablation's rows from SPEC, each checked for the keys it needs."""
+    try:
+        rows = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise SystemExit(f"--ablation: cannot read {path}: {e}")
+    if not isinstance(rows, list):
+        raise SystemExit(f"--ablation: {path} must hold a JSON list of rows")
+    for i, r in enumerate(rows):
+        missing = [k for k in ABLATION_KEYS if not isinstance(r, dict) or not isinstance(r.get(k), str)]
+        if missing:
+            raise SystemExit(f"--ablation: {path} row {i}: needs the text fields {', '.join(missing)}")
+    return rows
+
+
+def ablation(found: dict, rows: list[dict], path: str) -> None:
+    """Two lines per lever, on and off; the differences on the first."""
+    diffs = (("Score", "score_mean", 2), ("big", "big_mean", 2), ("collisions", "collisions_mean", 1))
+    print("| lever | learner | measured in | side | seeds | Score (worst seed) | small | big | collisions | Score per 1000 m "
+          + "".join(f"| {label}, on − off (Welch's 95%) " for label, _, _ in diffs) + "|")
+    print("|---|---|---|---|---:|---:|---:|---:|---:|---:" + "|---" * len(diffs) + "|")
+    for i, r in enumerate(rows):
+        for side in ("on", "off"):
+            if r[side] not in found:
+                raise SystemExit(f"--ablation: {path} row {i} ({r['lever']}, {r['learner']}): "
+                                 f"no evaluation of its {side!r} protocol {r[side]!r}")
+        for side in ("on", "off"):
+            evals = list(found[r[side]].values())
+            mean = lambda key: statistics.mean(e[key] for e in evals)
+            worst = min(e["score_mean"] for e in evals)
+            score = f"{mean('score_mean'):.2f}" + (f" ({worst:.2f})" if len(evals) > 1 else "")
+            cells = [r["lever"], r["learner"], r["measured_in"]] if side == "on" else ["", "", ""]
+            cells += [f"{side}: `{r[side]}`", str(len(evals)), score,
+                      *(f"{mean(key):.{d}f}" for _, key, d in MEASURES[1:])]
+            if side == "on":
+                other = list(found[r["off"]].values())
+                cells += [interval([e[k] for e in evals], [e[k] for e in other], d) for _, k, d in diffs]
+            else:
+                cells += [""] * len(diffs)
+            print("| " + " | ".join(cells) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("evals", nargs="+", help="evaluation JSON files (trainer compare's eval/ folders)")
     ap.add_argument("--versus", nargs=2, metavar=("A", "B"), help="print protocol A minus protocol B with Welch's 95%% interval instead")
+    ap.add_argument("--ablation", metavar="SPEC", help="print the ablation table of the levers SPEC (a JSON list) names instead")
     args = ap.parse_args()
+    if args.versus and args.ablation:
+        ap.error("--versus and --ablation print different tables; ask for one")
     found = load(args.evals)
+    if args.ablation:
+        ablation(found, read_ablation(args.ablation), args.ablation)
+        return
     if args.versus:
         versus(found, *args.versus)
         return

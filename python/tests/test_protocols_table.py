@@ -95,3 +95,44 @@ def test_versus_prints_the_difference_with_welchs_interval(tmp_path):
     assert "+0.00 (+0.00 to +0.00)" in big
     missing = subprocess.run([sys.executable, SCRIPT, *paths, "--versus", "a", "c"], capture_output=True, text=True)
     assert missing.returncode != 0 and "no evaluation of protocol 'c'" in missing.stderr
+
+
+def test_ablation_prints_both_sides_and_the_differences_from_the_spec(tmp_path):
+    evals = [evaluation(f"runs/on-s{i}/policy.safetensors", s, 8.0, 20.0) for i, s in ((1, 1.0), (2, 2.0), (3, 3.0))]
+    evals += [evaluation(f"runs/off-s{i}/policy.safetensors", s, 2.0, 10.0) for i, s in ((1, 4.0), (2, 5.0), (3, 6.0))]
+    evals += [evaluation("runs/solo-s1/policy.safetensors", 9.0, 1.0, 5.0)]
+    paths = []
+    for i, e in enumerate(evals):
+        p = tmp_path / f"{i}.json"
+        p.write_text(json.dumps(e))
+        paths.append(str(p))
+    spec = tmp_path / "ablation.json"
+    spec.write_text(json.dumps([
+        {"lever": "bonus", "learner": "MAAC", "measured_in": "default", "on": "on", "off": "off"},
+        {"lever": "solo", "learner": "MAAC", "measured_in": "default", "on": "on", "off": "solo"},
+    ]))
+    out = subprocess.run([sys.executable, SCRIPT, *paths, "--ablation", str(spec)], check=True, capture_output=True, text=True)
+    lines = out.stdout.splitlines()[2:]
+    on = [c.strip() for c in lines[0].strip("|").split("|")]
+    off = [c.strip() for c in lines[1].strip("|").split("|")]
+    assert on[:6] == ["bonus", "MAAC", "default", "on: `on`", "3", "2.00 (1.00)"]
+    assert (on[7], on[8]) == ("8.00", "20.0")
+    # The same hand-computed interval as --versus; big and collisions have no spread.
+    assert on[10:] == ["-3.00 (-5.27 to -0.73)", "+6.00 (+6.00 to +6.00)", "+10.0 (+10.0 to +10.0)"]
+    assert off[:6] == ["", "", "", "off: `off`", "3", "5.00 (4.00)"] and off[10:] == ["", "", ""]
+    # A side with one seed: the difference, and no interval made up for it.
+    assert "-7.00 (one seed: no interval)" in lines[2]
+    solo = [c.strip() for c in lines[3].strip("|").split("|")]
+    assert solo[4:6] == ["1", "9.00"]
+
+
+def test_ablation_names_the_row_whose_protocol_has_no_evaluation(tmp_path):
+    p = tmp_path / "0.json"
+    p.write_text(json.dumps(evaluation("runs/on-s1/policy.safetensors", 1.0, 8.0, 20.0)))
+    spec = tmp_path / "ablation.json"
+    spec.write_text(json.dumps([{"lever": "bonus", "learner": "MAAC", "measured_in": "default", "on": "on", "off": "gone"}]))
+    out = subprocess.run([sys.executable, SCRIPT, str(p), "--ablation", str(spec)], capture_output=True, text=True)
+    assert out.returncode != 0 and "row 0 (bonus, MAAC)" in out.stderr and "'gone'" in out.stderr
+    spec.write_text(json.dumps([{"lever": "bonus", "on": "on"}]))
+    out = subprocess.run([sys.executable, SCRIPT, str(p), "--ablation", str(spec)], capture_output=True, text=True)
+    assert out.returncode != 0 and "needs the text fields learner, measured_in, off" in out.stderr
