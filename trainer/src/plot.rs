@@ -25,8 +25,10 @@ fn register_font() {
     });
 }
 
-/// Colours of the series, in order (matplotlib's first four, then more).
-const PALETTE: [RGBColor; 8] = [
+/// Colours of the series, in order: matplotlib's ten (`tab10`), so a
+/// comparison of up to ten runs' groups (an ablation's levers) gives
+/// each its own; an eleventh repeats the first.
+const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -35,6 +37,8 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
 
 /// The colour of series `k`.
@@ -350,6 +354,15 @@ mod tests {
             .zip([LoadedPolicy::Random, LoadedPolicy::Heuristic])
             .map(|(n, p)| (n.to_string(), evaluate(&cfg, &p, ActMode::Greedy, episodes, 0, true).unwrap()))
             .collect()
+    }
+
+    #[test]
+    fn ten_series_get_ten_colours() {
+        let first_ten: Vec<_> = (0..10).map(colour).collect();
+        for (i, a) in first_ten.iter().enumerate() {
+            assert!(first_ten[i + 1..].iter().all(|b| b != a), "series {i} shares its colour");
+        }
+        assert_eq!(colour(10), colour(0));
     }
 
     #[test]
