@@ -204,12 +204,9 @@ def versus(found: dict, a: str, b: str) -> None:
     for label, key, digits in MEASURES:
         xs = [e[key] for e in found[a].values()]
         ys = [e[key] for e in found[b].values()]
-        diff, lo, hi = welch(xs, ys)
         mean_x, mean_y = statistics.mean(xs), statistics.mean(ys)
-        rel = f"{100 * diff / mean_y:+.0f}%" if mean_y != 0 else ""
-        f = lambda v: f"{v:+.{digits}f}"
-        print(f"| {label} | {mean_x:.{digits}f} | {mean_y:.{digits}f} "
-              f"| {f(diff)} ({f(lo)} to {f(hi)}) | {rel} |")
+        rel = f"{100 * (mean_x - mean_y) / mean_y:+.0f}%" if mean_y != 0 else ""
+        print(f"| {label} | {mean_x:.{digits}f} | {mean_y:.{digits}f} | {interval(xs, ys, digits)} | {rel} |")
 
 
 def interval(xs: list[float], ys: list[float], digits: int) -> str:
@@ -242,7 +239,7 @@ def read_ablation(path: str) -> list[dict]:
 
 def ablation(found: dict, rows: list[dict], path: str) -> None:
     """Two lines per lever, on and off; the differences on the first."""
-    diffs = (("Score", "score_mean", 2), ("big", "big_mean", 2), ("collisions", "collisions_mean", 1))
+    diffs = [m for m in MEASURES if m[0] in ("Score", "big", "collisions")]
     print("| lever | learner | measured in | side | seeds | Score (worst seed) | small | big | collisions | Score per 1000 m "
           + "".join(f"| {label}, on − off (Welch's 95%) " for label, _, _ in diffs) + "|")
     print("|---|---|---|---|---:|---:|---:|---:|---:|---:" + "|---" * len(diffs) + "|")
