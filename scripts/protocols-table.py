@@ -36,12 +36,23 @@ new run changes it by a line of SPEC, never by hand-copied figures.
     scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
         --ablation docs/results/ablation.json
 
+With `--write PAGE` the tables go into PAGE instead of stdout: the
+protocols table, and with `--ablation` the ablation table too, each
+replacing the table in PAGE that starts with the same header line (so a
+results page is brought up to date by one command after new runs). The
+page is rewritten atomically; a header that is missing or appears twice
+is an error and leaves it as it was.
+
+    scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
+        --ablation docs/results/ablation.json --write docs/results/README.md
+
 Needs only the standard library.
 """
 
 import argparse
 import json
 import math
+import os
 import re
 import statistics
 import sys
@@ -237,12 +248,12 @@ def read_ablation(path: str) -> list[dict]:
     return rows
 
 
-def ablation(found: dict, rows: list[dict], path: str) -> None:
+def ablation(found: dict, rows: list[dict], path: str) -> list[str]:
     """Two lines per lever, on and off; the differences on the first."""
     diffs = [m for m in MEASURES if m[0] in ("Score", "big", "collisions")]
-    print("| lever | learner | measured in | side | seeds | Score (worst seed) | small | big | collisions | Score per 1000 m "
-          + "".join(f"| {label}, on − off (Welch's 95%) " for label, _, _ in diffs) + "|")
-    print("|---|---|---|---|---:|---:|---:|---:|---:|---:" + "|---" * len(diffs) + "|")
+    lines = ["| lever | learner | measured in | side | seeds | Score (worst seed) | small | big | collisions | Score per 1000 m "
+             + "".join(f"| {label}, on − off (Welch's 95%) " for label, _, _ in diffs) + "|",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:" + "|---" * len(diffs) + "|"]
     for i, r in enumerate(rows):
         for side in ("on", "off"):
             if r[side] not in found:
@@ -261,7 +272,47 @@ def ablation(found: dict, rows: list[dict], path: str) -> None:
                 cells += [interval([e[k] for e in evals], [e[k] for e in other], d) for _, k, d in diffs]
             else:
                 cells += [""] * len(diffs)
-            print("| " + " | ".join(cells) + " |")
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def protocols(found: dict) -> list[str]:
+    """One row per protocol, the planner and random play last."""
+    planner = found.get("heuristic", {}).get(None)
+    lines = ["| protocol | seeds | Score | small | big | collisions | Score per 1000 m | worst seed: Score, big, collisions | bars met |",
+             "|---|---:|---:|---:|---:|---:|---:|---|---|"]
+    learned = sorted(p for p in found if p not in BASELINES)
+    lines += [row(p, found[p], planner) for p in learned + [b for b in BASELINES if b in found]]
+    return lines
+
+
+def splice(page: str, table: list[str]) -> str:
+    """PAGE with the table that starts with TABLE's header line (and runs
+    to the next blank line) replaced by TABLE."""
+    header = table[0] + "\n"
+    lines = page.splitlines(keepends=True)
+    starts = [i for i, line in enumerate(lines) if line == header]
+    if len(starts) != 1:
+        where = "is not in" if not starts else f"appears {len(starts)} times in"
+        raise SystemExit(f"--write: the table header {table[0]!r} {where} the page")
+    end = starts[0]
+    while end < len(lines) and lines[end].strip():
+        end += 1
+    return "".join(lines[: starts[0]]) + "\n".join(table) + "\n" + "".join(lines[end:])
+
+
+def write(path: str, tables: list[list[str]]) -> None:
+    """Splice every table into the page at PATH, then replace the page in
+    one rename, so a failed run leaves it as it was."""
+    try:
+        page = Path(path).read_text()
+    except OSError as e:
+        raise SystemExit(f"--write: cannot read {path}: {e}")
+    for table in tables:
+        page = splice(page, table)
+    tmp = Path(path).with_name(Path(path).name + ".tmp")
+    tmp.write_text(page)
+    os.replace(tmp, path)
 
 
 def main() -> None:
@@ -269,22 +320,19 @@ def main() -> None:
     ap.add_argument("evals", nargs="+", help="evaluation JSON files (trainer compare's eval/ folders)")
     ap.add_argument("--versus", nargs=2, metavar=("A", "B"), help="print protocol A minus protocol B with Welch's 95%% interval instead")
     ap.add_argument("--ablation", metavar="SPEC", help="print the ablation table of the levers SPEC (a JSON list) names instead")
+    ap.add_argument("--write", metavar="PAGE", help="replace the protocols table (and with --ablation the ablation table) in PAGE instead of printing")
     args = ap.parse_args()
-    if args.versus and args.ablation:
-        ap.error("--versus and --ablation print different tables; ask for one")
+    if args.versus and (args.ablation or args.write):
+        ap.error("--versus prints a table of its own; ask for it without --ablation or --write")
     found = load(args.evals)
-    if args.ablation:
-        ablation(found, read_ablation(args.ablation), args.ablation)
-        return
     if args.versus:
         versus(found, *args.versus)
         return
-    planner = found.get("heuristic", {}).get(None)
-    print("| protocol | seeds | Score | small | big | collisions | Score per 1000 m | worst seed: Score, big, collisions | bars met |")
-    print("|---|---:|---:|---:|---:|---:|---:|---|---|")
-    learned = sorted(p for p in found if p not in BASELINES)
-    for p in learned + [b for b in BASELINES if b in found]:
-        print(row(p, found[p], planner))
+    spec = ablation(found, read_ablation(args.ablation), args.ablation) if args.ablation else None
+    if args.write:
+        write(args.write, [protocols(found)] + ([spec] if spec else []))
+        return
+    print("\n".join(spec if spec else protocols(found)))
 
 
 if __name__ == "__main__":

@@ -136,3 +136,32 @@ def test_ablation_names_the_row_whose_protocol_has_no_evaluation(tmp_path):
     spec.write_text(json.dumps([{"lever": "bonus", "on": "on"}]))
     out = subprocess.run([sys.executable, SCRIPT, str(p), "--ablation", str(spec)], capture_output=True, text=True)
     assert out.returncode != 0 and "needs the text fields learner, measured_in, off" in out.stderr
+
+
+def test_write_replaces_both_tables_in_the_page_and_keeps_the_rest(tmp_path):
+    paths = []
+    for i, e in enumerate([evaluation(f"runs/on-s{i}/policy.safetensors", 1.0 + i, 8.0, 20.0) for i in (1, 2)]
+                          + [evaluation(f"runs/off-s{i}/policy.safetensors", 4.0 + i, 2.0, 10.0) for i in (1, 2)]):
+        p = tmp_path / f"{i}.json"
+        p.write_text(json.dumps(e))
+        paths.append(str(p))
+    spec = tmp_path / "ablation.json"
+    spec.write_text(json.dumps([{"lever": "bonus", "learner": "MAAC", "measured_in": "default", "on": "on", "off": "off"}]))
+    printed = [subprocess.run([sys.executable, SCRIPT, *paths, *extra], check=True, capture_output=True, text=True).stdout
+               for extra in ([], ["--ablation", str(spec)])]
+    stale = [t.splitlines()[0] + "\n" + t.splitlines()[1] + "\n| old | row |\n" for t in printed]
+    page = tmp_path / "README.md"
+    page.write_text(f"# Results\n\n{stale[0]}\nprose\n\n{stale[1]}\nend\n")
+    subprocess.run([sys.executable, SCRIPT, *paths, "--ablation", str(spec), "--write", str(page)], check=True, capture_output=True)
+    assert page.read_text() == f"# Results\n\n{printed[0]}\nprose\n\n{printed[1]}\nend\n"
+    assert not (tmp_path / "README.md.tmp").exists()
+
+
+def test_write_refuses_a_page_without_the_table_and_leaves_it_alone(tmp_path):
+    p = tmp_path / "0.json"
+    p.write_text(json.dumps(evaluation("runs/on-s1/policy.safetensors", 1.0, 8.0, 20.0)))
+    page = tmp_path / "README.md"
+    page.write_text("# Results\n\nno table here\n")
+    out = subprocess.run([sys.executable, SCRIPT, str(p), "--write", str(page)], capture_output=True, text=True)
+    assert out.returncode != 0 and "is not in the page" in out.stderr
+    assert page.read_text() == "# Results\n\nno table here\n"
