@@ -3,14 +3,15 @@
 metrics.jsonl: per window of episodes, the mean episode reward and small
 cargo beside the critic's loss, its mean value Q and mean target, the
 advantages' spread, the policy entropy, the temperature alpha and the
-reward normaliser's mean and std (the statistics the sampled rewards are
-normalised with). It is the table to read when a run's deliveries
-collapse: which signal moves first.
+replay buffer's reward mean and std (what the sampled rewards are
+normalised with; logged with --raw-rewards too, where they are not
+applied). It is the table to read when a run's deliveries collapse:
+which signal moves first.
 
     scripts/learner-signals.py runs/collapse/maac-k5-s1 [--window 250] [--from 3000] [--to 6000]
 
-A signal a run does not log (the normaliser with --raw-rewards, alpha
-with an on-policy learner) shows as "-". Needs only the standard library.
+A signal a run does not log (the on-policy learners have no critic Q,
+alpha or replay buffer) shows as "-". Needs only the standard library.
 """
 
 import argparse

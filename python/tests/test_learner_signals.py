@@ -22,7 +22,7 @@ def test_windows_average_each_signal_and_mark_the_missing_ones(tmp_path):
     assert [r[0] for r in rows] == ["0-1", "2-3", "4-4"]
     # Episodes 1 and 2: reward 15, small 1.5; the loss only from the episode that logs it.
     assert rows[0][1:5] == ["15.0", "1.5", "1.0", "0.500"]
-    # No reward normaliser logged (as with --raw-rewards).
+    # No replay buffer statistics logged (as with the on-policy learners).
     assert rows[0][-2:] == ["-", "-"]
     assert rows[2][1:3] == ["50.0", "5.0"]
 
