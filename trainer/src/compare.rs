@@ -14,15 +14,15 @@
 //!
 //! Runs are grouped by [`run_label`]: the algorithm, for F-MAAC a
 //! dissimilarity layer other than the default, and the levers beyond the
-//! paper's protocol; and by the episode budget where runs of one label
-//! differ in it ([`group_labels`]).
+//! paper's protocol (raw rewards or observations among them); and by the
+//! episode budget where runs of one label differ in it ([`group_labels`]).
 
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use fmaac_core::ActMode;
+use fmaac_core::{ActMode, ObsScaling};
 use serde::Serialize;
 
 use crate::eval::{EvalReport, LoadedPolicy, evaluate};
@@ -181,6 +181,10 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     // Actors started from a file (a curriculum stage, a fine-tune, an
     // imitation warm start) are another protocol than a fresh start.
     lever(cfg.init_actors.is_some(), "init".into());
+    // The reference normalises rewards and (by batch norm) inputs; runs
+    // without either learn from other numbers.
+    lever(!cfg.normalise_rewards, "raw".into());
+    lever(cfg.env.obs_scaling == ObsScaling::Raw, "rawobs".into());
     label
 }
 
@@ -502,6 +506,10 @@ mod tests {
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1");
         c.init_actors = Some("stage1/policy.safetensors".into());
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init");
+        c.normalise_rewards = false;
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init raw");
+        c.env.obs_scaling = ObsScaling::Raw;
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init raw rawobs");
     }
 
     /// Runs of one protocol with different episode budgets are told apart
