@@ -19,6 +19,8 @@ import json
 import sys
 from pathlib import Path
 
+from metrics_log import episodes, mean
+
 # Column label, metrics key, decimals.
 SIGNALS = (
     ("reward", "mean_episode_reward", 1),
@@ -33,18 +35,6 @@ SIGNALS = (
     ("normaliser mean", "reward_mean", 3),
     ("normaliser std", "reward_std", 3),
 )
-
-
-def episodes(run: Path) -> list[dict]:
-    """The run's episode records, in order (the other records skipped)."""
-    with open(run / "metrics.jsonl") as f:
-        return [r for r in map(json.loads, f) if "episode" in r and "small" in r]
-
-
-def mean(window: list[dict], key: str) -> float | None:
-    """The window's mean of KEY over the episodes that log it."""
-    xs = [r[key] for r in window if isinstance(r.get(key), (int, float))]
-    return sum(xs) / len(xs) if xs else None
 
 
 def table(rows: list[dict], window: int, start: int, stop: int) -> list[str]:

@@ -15,16 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-
-def episodes(run: Path) -> list[dict]:
-    """The run's episode records, in order (the other records skipped)."""
-    rows = []
-    with open(run / "metrics.jsonl") as f:
-        for line in f:
-            r = json.loads(line)
-            if "episode" in r and "small" in r:
-                rows.append(r)
-    return rows
+from metrics_log import episodes
 
 
 def main() -> None:
