@@ -43,6 +43,16 @@ def paid_at_full_price(record: dict, cfg: dict) -> float:
     return record["mean_episode_reward"] + (bonus - charge) / n
 
 
+def price_share(cfg: dict, episode: int) -> float:
+    """The share (0 to 1) of the collision charge that episode `episode`
+    (0-based) pays, as the trainer's schedule has it (TrainConfig::
+    collision_price_share): linear over the ramp, reaching 1 at its end."""
+    start, ramp = cfg.get("collision_penalty_from", 0), cfg.get("collision_penalty_ramp", 0)
+    if episode < start:
+        return 0.0
+    return 1.0 if ramp == 0 else min((episode - start + 1) / ramp, 1.0)
+
+
 def full_price_from(cfg: dict) -> int:
     """The first episode (0-based) whose reward is the run's final one: the
     collision charge's schedule is complete (0 for a run without one)."""

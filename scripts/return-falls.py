@@ -13,6 +13,7 @@ collapse; a collapse is a fall of this return. Deliveries' own largest
 fall (small + big per episode, over the whole run) stands beside it.
 
     scripts/return-falls.py runs/five-uav/*-s[123] [--window 250]
+    scripts/return-falls.py RUN --series [--window 500]   # the windows themselves, one table per run
 
 Needs only the standard library.
 """
@@ -22,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from metrics_log import config, episodes, full_price_from, paid_at_full_price
+from metrics_log import config, episodes, full_price_from, paid_at_full_price, price_share
 
 
 def largest_fall(series: list[tuple[int, float]]) -> tuple[float, int, int] | None:
@@ -62,21 +63,48 @@ def row(run: Path, window: int) -> str:
     )
 
 
+def series(run: Path, window: int) -> list[str]:
+    """One line per whole window: deliveries, collisions, the env's return,
+    the mean price the window paid and the return at each episode's own
+    price, and the return at the full price."""
+    cfg, rows = config(run), episodes(run)
+    full = cfg.get("collision_penalty", 0.0)
+    lines = [
+        "| episodes | small | big | collisions | env return | mean price | paid at its price | paid at the full price |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for a in range(0, len(rows) - window + 1, window):
+        w = rows[a : a + window]
+        prices = [full * price_share(cfg, a + i) for i in range(window)]
+        paid = [paid_at_full_price(r, {**cfg, "collision_penalty": p}) for r, p in zip(w, prices)]
+        m = lambda k: sum(r[k] for r in w) / window  # noqa: E731
+        lines.append(
+            f"| {a}-{a + window - 1} | {m('small'):.1f} | {m('big'):.2f} | {m('collisions'):.1f} "
+            f"| {m('mean_episode_reward'):.1f} | {sum(prices) / window:.0f} | {sum(paid) / window:.1f} "
+            f"| {sum(paid_at_full_price(r, cfg) for r in w) / window:.1f} |"
+        )
+    return lines
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", type=Path, help="run folders")
     ap.add_argument("--window", type=int, default=250, help="episodes per window")
+    ap.add_argument("--series", action="store_true", help="print each run's windows instead of one row per run")
     args = ap.parse_args()
     if args.window < 1:
         sys.exit("return-falls.py: --window must be at least 1")
     rows = []
     for run in args.runs:
         try:
-            rows.append(row(run, args.window))
+            rows.append("\n".join([f"{run.name}:", "", *series(run, args.window), ""]) if args.series else row(run, args.window))
         except (OSError, json.JSONDecodeError) as e:
             sys.exit(f"return-falls.py: {run}: {e}")
         except KeyError as e:
             sys.exit(f"return-falls.py: {run}: a metrics record or config.json has no {e}")
+    if args.series:
+        print("\n".join(rows).rstrip())
+        return
     print(
         "| run | final reward from | first window | best window after | last window "
         "| largest fall after (windows) | share of the gain | deliveries' largest fall (windows) |"

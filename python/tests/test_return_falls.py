@@ -74,3 +74,21 @@ def test_a_run_without_a_window_at_the_final_reward_says_so(tmp_path):
 def test_a_folder_without_logs_is_a_clear_error(tmp_path):
     out = subprocess.run([sys.executable, SCRIPTS / "return-falls.py", str(tmp_path)], capture_output=True, text=True)
     assert out.returncode != 0 and "return-falls.py" in out.stderr and "config.json" in out.stderr
+
+
+def test_price_share_follows_the_trainers_schedule():
+    cfg = {"collision_penalty": 60.0, "collision_penalty_from": 10, "collision_penalty_ramp": 4}
+    assert [metrics_log.price_share(cfg, e) for e in (9, 10, 11, 13, 50)] == [0.0, 0.25, 0.5, 1.0, 1.0]
+    assert metrics_log.price_share({"collision_penalty": 60.0, "collision_penalty_from": 10}, 10) == 1.0
+
+
+def test_the_series_pays_each_episode_its_own_price(tmp_path):
+    # Two UAVs, a price of 10 grown over episodes 0-1 (share 0.5, then 1):
+    # 2 collisions each cost 10 * 2 / 2 = 10 at the full price, 5 at half.
+    cfg = {"env": {"num_agents": 2}, "collision_penalty": 10.0, "collision_penalty_ramp": 2}
+    run = run_folder(tmp_path, [20, 20, 30, 30], [2, 2, 2, 2], cfg)
+    out = subprocess.run([sys.executable, SCRIPTS / "return-falls.py", str(run), "--window", "2", "--series"],
+                         check=True, capture_output=True, text=True).stdout
+    rows = [[c.strip() for c in l.strip("|").split("|")] for l in out.splitlines() if l.startswith("| ")][1:]
+    assert rows[0] == ["0-1", "1.0", "0.00", "2.0", "20.0", "8", "12.5", "10.0"]
+    assert rows[1] == ["2-3", "1.0", "0.00", "2.0", "30.0", "10", "20.0", "20.0"]
