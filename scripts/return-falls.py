@@ -8,8 +8,8 @@ the run's gain (its best window less its first): one row per run.
 
 A collision charge that grows changes the reward under the learners, so
 their deliveries can fall while they learn what the new price asks (fewer
-contacts). Measured at one fixed price that is an improvement, not a
-collapse; a collapse is a fall of this return. Deliveries' own largest
+contacts). Measured at one fixed price, such a fall can be an
+improvement; a collapse is a fall of this return. Deliveries' own largest
 fall (small + big per episode, over the whole run) stands beside it.
 
     scripts/return-falls.py runs/five-uav/*-s[123] [--window 250]
