@@ -26,11 +26,12 @@ def mean(window: list[dict], key: str) -> float | None:
     return sum(xs) / len(xs) if xs else None
 
 
-def paid_at_full_price(record: dict, cfg: dict) -> float:
-    """The mean over UAVs of what an episode pays at the run's final reward:
-    the env's return, less the collision charge at its full price for each
-    contact a UAV began, plus the big-cargo bonus to both holders at the
-    pairing and again at the delivery of each big cube delivered.
+def paid(record: dict, cfg: dict, price: float | None = None) -> float:
+    """The mean over UAVs of what an episode pays at the collision price
+    `price` per contact (the run's full price when None, its final
+    reward): the env's return, less that price for each contact a UAV
+    began, plus the big-cargo bonus to both holders at the pairing and
+    again at the delivery of each big cube delivered.
 
     metrics.jsonl logs the env's return only, so this is rebuilt from the
     counts: exact for the charge (one charge per logged collision), and a
@@ -38,9 +39,10 @@ def paid_at_full_price(record: dict, cfg: dict) -> float:
     end cut short. Team reward mixing keeps the mean, so it needs no term.
     """
     n = cfg["env"]["num_agents"]
-    charge = cfg.get("collision_penalty", 0.0) * record["collisions"]
+    if price is None:
+        price = cfg.get("collision_penalty", 0.0)
     bonus = 4.0 * cfg.get("big_bonus", 0.0) * record["big"]
-    return record["mean_episode_reward"] + (bonus - charge) / n
+    return record["mean_episode_reward"] + (bonus - price * record["collisions"]) / n
 
 
 def price_share(cfg: dict, episode: int) -> float:

@@ -2,7 +2,7 @@
 """Did a run give back what it had learned? Per window of episodes, the
 return a run's UAVs are paid at its final reward (the env's return, less
 the collision charge at its full price, plus the big-cargo bonus; see
-metrics_log.paid_at_full_price), and its largest fall below its running
+metrics_log.paid), and its largest fall below its running
 peak from the first window whose reward is final, also as a share of
 the run's gain (its best window less its first): one row per run.
 
@@ -23,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from metrics_log import config, episodes, full_price_from, paid_at_full_price, price_share
+from metrics_log import config, episodes, full_price_from, paid, price_share
 
 
 def largest_fall(series: list[tuple[int, float]]) -> tuple[float, int, int] | None:
@@ -45,19 +45,19 @@ def windows(rows: list[dict], window: int, value) -> list[tuple[int, float]]:
 
 def row(run: Path, window: int) -> str:
     cfg, rows = config(run), episodes(run)
-    paid = windows(rows, window, lambda r: paid_at_full_price(r, cfg))
+    full = windows(rows, window, lambda r: paid(r, cfg))
     delivered = windows(rows, window, lambda r: r["small"] + r["big"])
     fixed_from = full_price_from(cfg)
-    fixed = [(a, v) for a, v in paid if a >= fixed_from]
+    fixed = [(a, v) for a, v in full if a >= fixed_from]
     if not fixed:
         return f"| {run.name} | {fixed_from} | no whole window at the final reward | | | | | |"
     fall, peak_at, trough_at = largest_fall(fixed)
     d_fall, d_peak, d_trough = largest_fall(delivered)
     values = dict(fixed)
-    gain = max(v for _, v in paid) - paid[0][1]
+    gain = max(v for _, v in full) - full[0][1]
     share = f"{100 * fall / gain:.0f}%" if gain > 0 else "-"
     return (
-        f"| {run.name} | {fixed_from} | {paid[0][1]:.1f} | {max(values.values()):.1f} | {fixed[-1][1]:.1f} "
+        f"| {run.name} | {fixed_from} | {full[0][1]:.1f} | {max(values.values()):.1f} | {fixed[-1][1]:.1f} "
         f"| {fall:.1f}: {values[peak_at]:.1f} to {values[trough_at]:.1f} ({peak_at} to {trough_at}) | {share} "
         f"| {d_fall:.1f} ({d_peak} to {d_trough}) |"
     )
@@ -76,12 +76,12 @@ def series(run: Path, window: int) -> list[str]:
     for a in range(0, len(rows) - window + 1, window):
         w = rows[a : a + window]
         prices = [full * price_share(cfg, a + i) for i in range(window)]
-        paid = [paid_at_full_price(r, {**cfg, "collision_penalty": p}) for r, p in zip(w, prices)]
+        at_price = [paid(r, cfg, p) for r, p in zip(w, prices)]
         m = lambda k: sum(r[k] for r in w) / window  # noqa: E731
         lines.append(
             f"| {a}-{a + window - 1} | {m('small'):.1f} | {m('big'):.2f} | {m('collisions'):.1f} "
-            f"| {m('mean_episode_reward'):.1f} | {sum(prices) / window:.0f} | {sum(paid) / window:.1f} "
-            f"| {sum(paid_at_full_price(r, cfg) for r in w) / window:.1f} |"
+            f"| {m('mean_episode_reward'):.1f} | {sum(prices) / window:.0f} | {sum(at_price) / window:.1f} "
+            f"| {sum(paid(r, cfg) for r in w) / window:.1f} |"
         )
     return lines
 

@@ -13,13 +13,13 @@ sys.path.insert(0, str(SCRIPTS))
 import metrics_log  # noqa: E402
 
 
-def test_paid_at_full_price_by_hand():
+def test_paid_by_hand():
     cfg = {"env": {"num_agents": 5}, "collision_penalty": 60.0, "big_bonus": 20.0}
     rec = {"mean_episode_reward": 100.0, "collisions": 10, "big": 2}
     # 100 - 60 * 10 / 5 + 4 * 20 * 2 / 5 = 100 - 120 + 32
-    assert metrics_log.paid_at_full_price(rec, cfg) == 12.0
+    assert metrics_log.paid(rec, cfg) == 12.0
     # The paper's rewards: nothing added.
-    assert metrics_log.paid_at_full_price(rec, {"env": {"num_agents": 5}}) == 100.0
+    assert metrics_log.paid(rec, {"env": {"num_agents": 5}}) == 100.0
 
 
 def test_the_reward_is_final_when_the_ramp_ends():
