@@ -12,7 +12,39 @@
 use libmimalloc_sys::{mi_option_set, mi_option_t};
 
 #[global_allocator]
-static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static ALLOC: Counted = Counted(mimalloc::MiMalloc);
+
+/// mimalloc, telling [`fmaac_trainer::profile`] of each allocation (a
+/// relaxed load and nothing more while no profile runs).
+struct Counted(mimalloc::MiMalloc);
+
+// SAFETY: every call is passed to mimalloc unchanged; counting touches
+// only atomics.
+#[allow(unsafe_code)]
+unsafe impl std::alloc::GlobalAlloc for Counted {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        fmaac_trainer::profile::note_allocation(layout.size());
+        // SAFETY: the caller's contract, passed on.
+        unsafe { self.0.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        fmaac_trainer::profile::note_allocation(layout.size());
+        // SAFETY: as `alloc`.
+        unsafe { self.0.alloc_zeroed(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: as `alloc`.
+        unsafe { self.0.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        fmaac_trainer::profile::note_allocation(new_size);
+        // SAFETY: as `alloc`.
+        unsafe { self.0.realloc(ptr, layout, new_size) }
+    }
+}
 
 /// `mi_option_purge_delay` in mimalloc v2's `mi_option_e` (include/mimalloc.h:
 /// 0 show_errors, ..., 14 eager_commit_delay, 15 purge_delay, 16

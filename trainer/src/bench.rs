@@ -225,6 +225,19 @@ pub struct UpdateBench {
     pub min_ms: f64,
     /// Slowest update (ms).
     pub max_ms: f64,
+    /// FLOPs of one update, counted from its layer shapes
+    /// ([`crate::roofline`]; MAAC and F-MAAC only).
+    pub flops_per_update: Option<f64>,
+    /// `flops_per_update` over the median update time.
+    pub gflops: Option<f64>,
+    /// The best median rate of burn's matrix product on this machine over
+    /// [`crate::roofline::GEMM_SIZES`], measured in the same run with the
+    /// same threads.
+    pub peak_gflops: f64,
+    /// `gflops / peak_gflops`.
+    pub fraction_of_peak: Option<f64>,
+    /// Every size of the matrix-product micro-benchmark.
+    pub gemm: Vec<crate::roofline::GemmRate>,
 }
 
 /// Transitions of random play on `cfg`, to sample minibatches from.
@@ -251,10 +264,12 @@ pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<c
     Ok(buffer)
 }
 
-/// Times `updates` updates of `algo`'s learner (the paper's settings) on
-/// `cfg`'s agents and observations, `batch` samples each, on `device`.
+/// Times `updates` updates of the learner of `run` (its hyperparameters;
+/// agents and observations from `cfg`), `batch` samples each, on
+/// `device`; beside them, the matrix-product micro-benchmark of
+/// [`crate::roofline`] in the same thread pool.
 pub fn update(
-    algo: crate::train::Algo,
+    run: &crate::train::TrainConfig,
     cfg: &EnvConfig,
     batch: usize,
     updates: usize,
@@ -264,7 +279,8 @@ pub fn update(
     crate::fpenv::with_flushed_denormals(|| {
         let buffer = random_replay(cfg, 4 * batch, 7)?;
         let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
-        let run = crate::train::TrainConfig { env: cfg.clone(), seed: 3, ..crate::train::TrainConfig::paper(algo) };
+        let run = crate::train::TrainConfig { env: cfg.clone(), seed: 3, ..run.clone() };
+        let algo = run.algo;
         let mut learner = crate::train::new_learner(&run, device)?;
         let mut rng = EnvRng::new(11);
         let mut b = crate::replay::Batch::default();
@@ -278,6 +294,13 @@ pub fn update(
             }
         }
         let s = crate::stats::Summary::of(&times);
+        let flops = match &run.hyper {
+            crate::train::Hyper::Maac(h) => Some(crate::roofline::maac_update_flops(h, &layout, cfg.num_agents, batch)),
+            _ => None,
+        };
+        let gflops = flops.map(|f| f / (s.median * 1e-3) / 1e9);
+        let gemm = crate::roofline::gemm_rates(device, &crate::roofline::GEMM_SIZES, 1.0)?;
+        let peak_gflops = gemm.iter().map(|g| g.gflops).fold(0.0, f64::max);
         Ok(UpdateBench {
             algo: algo.name().into(),
             agents: cfg.num_agents,
@@ -287,6 +310,11 @@ pub fn update(
             ms_per_update: s.median,
             min_ms: s.min,
             max_ms: s.max,
+            flops_per_update: flops,
+            gflops,
+            peak_gflops,
+            fraction_of_peak: gflops.map(|g| g / peak_gflops.max(1e-9)),
+            gemm,
         })
     })
 }
@@ -324,6 +352,9 @@ pub struct TrainBench {
     pub speedup_vs_baseline: f64,
     /// The same ratio for the rollout phase alone.
     pub rollout_speedup_vs_baseline: f64,
+    /// Where the learner's run spent its time (`--profile`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<crate::profile::Profile>,
 }
 
 /// Trains `cfg` (into a temporary run folder, removed afterwards) and
@@ -348,25 +379,35 @@ pub fn train_rate(cfg: &crate::train::TrainConfig, device: &burn::tensor::Device
     })
 }
 
-/// `learner` and `baseline` each trained `episodes` episodes from their
-/// `five-uav` presets on `env`, one after the other.
+/// `learner` and `baseline` each trained `episodes` episodes of the
+/// default protocol (`TrainConfig::five_uav_pairdrive`: its decision
+/// period, environments, update cadence and batch) on `env`, one after the
+/// other; with `profile`, the learner's run is profiled
+/// ([`crate::profile`]).
 pub fn train(
     learner: crate::train::Algo,
     baseline: crate::train::Algo,
     env: &EnvConfig,
     episodes: u64,
     device: &burn::tensor::Device,
+    profile: bool,
 ) -> Result<TrainBench> {
     let config = |algo| {
-        let mut c = crate::train::TrainConfig::five_uav(algo);
-        c.env = EnvConfig { obs_scaling: fmaac_core::ObsScaling::Scaled, ..env.clone() };
+        let mut c = crate::train::TrainConfig::five_uav_pairdrive(algo);
+        let pair_drives_cube = env.pair_drives_cube || c.env.pair_drives_cube;
+        c.env = EnvConfig { obs_scaling: fmaac_core::ObsScaling::Scaled, pair_drives_cube, ..env.clone() };
         c.episodes = episodes;
         c.checkpoint_every = episodes.max(1);
         c
     };
-    let learner = train_rate(&config(learner), device)?;
+    crate::profile::start(profile);
+    let learner = train_rate(&config(learner), device);
+    let profile = learner.as_ref().ok().filter(|_| profile).map(|r| crate::profile::report(r.seconds));
+    crate::profile::start(false);
+    let learner = learner?;
     let baseline = train_rate(&config(baseline), device)?;
     Ok(TrainBench {
+        profile,
         speedup_vs_baseline: learner.env_steps_per_sec / baseline.env_steps_per_sec.max(1e-9),
         rollout_speedup_vs_baseline: learner.rollout_env_steps_per_sec / baseline.rollout_env_steps_per_sec.max(1e-9),
         learner,

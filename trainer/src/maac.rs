@@ -43,6 +43,7 @@ use crate::nets::dissimilarity::nonzero_fraction;
 use crate::nets::snapshot;
 use crate::nets::temperature::Temperature;
 use crate::nets::{agent_major, grads, one_hot, to_vec};
+use crate::profile::{Phase, Span, time};
 use crate::replay::Batch;
 
 /// MAAC's hyperparameters (spec: algorithms.md; paper Table 5).
@@ -312,6 +313,7 @@ impl Learner for Maac {
         // independent until the loss; each alone keeps about 1.3 of 2
         // cores busy).
         let targets = || {
+            let _targets = Span::new(Phase::Targets);
             let (next_actions, next_log_pi) =
                 sample_rows(&to_vec(log_softmax(self.nets.target_actors.forward(next_obs.clone()), 2)), rng);
             let next_actions = one_hot(&next_actions, n, &plain);
@@ -327,7 +329,7 @@ impl Learner for Maac {
             (Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device), mean)
         };
         let ((y, target_mean), out) =
-            rayon::join(targets, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone()));
+            rayon::join(targets, || time(Phase::CriticForward, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone())));
 
         // Critic step: sum over agents of each agent's MSE.
         let q_taken = (out.q * taken).sum_dim(2);
@@ -336,7 +338,8 @@ impl Learner for Maac {
         let loss = mse + attention_regulariser(out.logits, b).mul_scalar(self.hyper.attention_reg);
         let critic_loss = to_vec(loss.clone())[0] as f64;
         let critic_step = || {
-            let mut g = GradientsParams::from_grads(loss.backward(), &self.nets.critic);
+            let mut g = time(Phase::CriticBackward, || GradientsParams::from_grads(loss.backward(), &self.nets.critic));
+            let _optimiser = Span::new(Phase::CriticOptimiser);
             let (k, q, v, sae_obs, sae_action) = self.nets.critic.shared_parts();
             let share = 1.0 / n as f64;
             grads::scale(&mut g, k, share);
@@ -355,12 +358,14 @@ impl Learner for Maac {
         // The actors' forward pass and the re-sampled actions do not need
         // the critic, so they run beside its backward pass and step.
         let actor_forward = || {
+            let _forward = Span::new(Phase::ActorForward);
             let logits = self.nets.actors.forward(obs.clone().autodiff());
             let log_pi = log_softmax(logits.clone(), 2);
             let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
             (logits, log_pi, sampled)
         };
         let (critic_grad_norm, (logits, log_pi, sampled)) = rayon::join(critic_step, actor_forward);
+        let baseline = Span::new(Phase::Baseline);
         let judged = self.nets.critic.valid().forward(obs, sampled.clone());
         let lp_plain = log_pi.clone().inner();
         let probs = lp_plain.clone().exp();
@@ -368,6 +373,8 @@ impl Learner for Maac {
         let adv = advantage(judged.q.clone(), probs, sampled.clone());
         let advantage_std = crate::stats::mean_std(to_vec(adv.clone()).into_iter().map(f64::from)).1;
         let weight = (lp_plain * sampled.clone()).sum_dim(2).mul_scalar(alpha) - adv;
+        drop(baseline);
+        let backward = Span::new(Phase::ActorBackward);
         let chosen = (log_pi * sampled.autodiff()).sum_dim(2);
         // Per agent: mean over the batch of each term, summed over agents.
         let policy_term = (chosen * weight.autodiff()).sum().div_scalar(b as f64);
@@ -375,6 +382,8 @@ impl Learner for Maac {
         let actor_total = policy_term + logit_term;
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
         let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
+        drop(backward);
+        let optimiser = Span::new(Phase::ActorOptimiser);
         grads::clip_per_agent(&mut g, &self.nets.actors, self.nets.actors.agents(), self.hyper.actor_clip);
         let lr = self.nets.actor_lr(self.hyper.lr_actor);
         let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
@@ -386,8 +395,10 @@ impl Learner for Maac {
             *t = optim.step(self.hyper.lr_actor, t.clone(), g);
         }
 
+        drop(optimiser);
+
         // Targets follow.
-        self.nets.soft_update_targets(self.hyper.tau);
+        time(Phase::TargetUpdate, || self.nets.soft_update_targets(self.hyper.tau));
 
         UpdateStats {
             critic_loss,

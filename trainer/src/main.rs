@@ -403,15 +403,22 @@ enum Preset {
     FiveUavPairdrive,
 }
 
+impl Preset {
+    /// The preset's config for `algo`.
+    fn config(self, algo: Algo) -> TrainConfig {
+        match self {
+            Preset::Paper => TrainConfig::paper(algo),
+            Preset::FiveUav => TrainConfig::five_uav(algo),
+            Preset::FiveUavPairs => TrainConfig::five_uav_pairs(algo),
+            Preset::FiveUavPairdrive => TrainConfig::five_uav_pairdrive(algo),
+        }
+    }
+}
+
 impl TrainArgs {
     /// The preset's config for the algorithm, with every flag applied.
     fn config(&self) -> Result<TrainConfig> {
-        let mut c = match self.preset {
-            Preset::Paper => TrainConfig::paper(self.algo),
-            Preset::FiveUav => TrainConfig::five_uav(self.algo),
-            Preset::FiveUavPairs => TrainConfig::five_uav_pairs(self.algo),
-            Preset::FiveUavPairdrive => TrainConfig::five_uav_pairdrive(self.algo),
-        };
+        let mut c = self.preset.config(self.algo);
         let mut env = self.env.resolve(self.episode_len)?;
         // The scene comes from the flags; a preset's reward lever stays on.
         env.pair_drives_cube |= c.env.pair_drives_cube;
@@ -872,7 +879,7 @@ enum BenchCommand {
         json: bool,
     },
     /// A short training run of a learner beside a baseline learner, both
-    /// from their `five-uav` presets on the same scene, in one process:
+    /// of the default protocol (`five-uav-pairdrive`) on the same scene, in one process:
     /// environment steps per second end to end and in the rollout phase
     /// alone.
     Train {
@@ -885,6 +892,10 @@ enum BenchCommand {
         /// Episodes each trains (1000 steps each).
         #[arg(long, default_value_t = 64)]
         episodes: u64,
+        /// Also print where the learner's run spends its time: rollouts,
+        /// inference, sampling, each part of the update, allocations.
+        #[arg(long)]
+        profile: bool,
         /// `cpu` or `wgpu` (see `train --device`).
         #[arg(long, default_value = "cpu")]
         device: String,
@@ -895,11 +906,17 @@ enum BenchCommand {
         env: EnvArgs,
     },
     /// One learner update (critic, all actors, targets) at the paper's
-    /// shapes: 5 agents, 84-float observations, batch 1024.
+    /// shapes: 5 agents, 84-float observations, batch 1024; with its FLOPs,
+    /// the GFLOP/s achieved and the machine's matrix-product peak measured
+    /// in the same run.
     Update {
         /// The learner.
         #[arg(long, value_enum, default_value_t = Algo::Maac)]
         algo: Algo,
+        /// Whose hyperparameters (`five-uav-pairdrive`: the default
+        /// protocol's shared parameters and learned temperature).
+        #[arg(long, value_enum, default_value_t = Preset::Paper)]
+        preset: Preset,
         /// Minibatch size.
         #[arg(long, default_value_t = 1024)]
         batch: usize,
@@ -1087,9 +1104,9 @@ fn main() -> Result<()> {
                 );
             }
         }
-        Command::Bench(BenchCommand::Train { algo, baseline, episodes, device, json, env }) => {
+        Command::Bench(BenchCommand::Train { algo, baseline, episodes, profile, device, json, env }) => {
             let device = device_of(&device)?;
-            let b = bench::train(algo, baseline, &env.resolve(None)?, episodes, &device)?;
+            let b = bench::train(algo, baseline, &env.resolve(None)?, episodes, &device, profile)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b)?);
             } else {
@@ -1109,11 +1126,14 @@ fn main() -> Result<()> {
                     "speedup_vs_baseline {:.2}\nrollout_speedup_vs_baseline {:.2}",
                     b.speedup_vs_baseline, b.rollout_speedup_vs_baseline
                 );
+                if let Some(p) = &b.profile {
+                    println!("\nprofile of the {} run ({:.1} s of wall time):\n{}", b.learner.algo, p.wall_seconds, p.table());
+                }
             }
         }
-        Command::Bench(BenchCommand::Update { algo, batch, updates, device, json, env }) => {
+        Command::Bench(BenchCommand::Update { algo, preset, batch, updates, device, json, env }) => {
             let device = device_of(&device)?;
-            let b = bench::update(algo, &env.resolve(None)?, batch, updates, &device)?;
+            let b = bench::update(&preset.config(algo), &env.resolve(None)?, batch, updates, &device)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&b)?);
             } else {
@@ -1121,6 +1141,12 @@ fn main() -> Result<()> {
                     "update {}: {} agents, {}-float observations, batch {}\nms_per_update {:.1}\nmin_ms {:.1}\nmax_ms {:.1}",
                     b.algo, b.agents, b.obs_dim, b.batch, b.ms_per_update, b.min_ms, b.max_ms
                 );
+                if let (Some(f), Some(g), Some(r)) = (b.flops_per_update, b.gflops, b.fraction_of_peak) {
+                    println!("gflop_per_update {:.3}\ngflops {g:.1}\npeak_gflops {:.1}\nfraction_of_peak {r:.2}", f / 1e9, b.peak_gflops);
+                }
+                for g in &b.gemm {
+                    println!("  matmul [{} x {}] x [{} x {}]: {:.1} GFLOP/s", g.m, g.k, g.k, g.n, g.gflops);
+                }
             }
         }
         Command::PolicyInit { arch, seed, out, env } => {

@@ -19,6 +19,7 @@ use super::rollout::{derive_seed, stream};
 use super::run::{METRICS, RunOptions, RunSummary, Session, record};
 use crate::learner::UpdateStats;
 use crate::ppo::Ppo;
+use crate::profile::{Phase, time};
 use crate::ppo::rollout::{OnPolicyRollouts, Segment};
 
 /// A fresh PPO learner of the run, initialised from its seed.
@@ -57,14 +58,14 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {
             let started = Instant::now();
-            progress.env_steps += r.collect(hyper.rollout_len, &mut segment)?;
+            progress.env_steps += time(Phase::Rollout, || r.collect(hyper.rollout_len, &mut segment))?;
             session.rollout_seconds += started.elapsed().as_secs_f64();
             if segment.steps == 0 {
                 break;
             }
-            stats.push(ppo.update(&segment, &mut rng)?);
+            stats.push(time(Phase::Update, || ppo.update(&segment, &mut rng))?);
             progress.updates += ppo.steps_per_update(segment.states());
-            r.set_actor(ppo.export_actor()?);
+            r.set_actor(time(Phase::ExportActors, || ppo.export_actor())?);
         }
         session.clock(&mut progress);
         let records: Vec<_> = r
@@ -72,7 +73,9 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
             .enumerate()
             .map(|(j, env)| record(env, progress.episodes + j as u64 + 1, &progress, &stats))
             .collect();
-        session.end_batch(&mut progress, &records, || Ok((ppo.state()?, vec![ppo.export_actor()?])))?;
+        time(Phase::Checkpoint, || {
+            session.end_batch(&mut progress, &records, || Ok((ppo.state()?, vec![ppo.export_actor()?])))
+        })?;
     }
     let done = ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes);
     session.finish(&progress, done, || Ok(vec![ppo.export_actor()?]))

@@ -178,12 +178,15 @@ impl Slot {
         d.obs.extend_from_slice(self.env.observations());
         let layout = *self.env.layout();
         let policy: &mut dyn Policy = if self.guided { &mut self.planner } else { &mut self.policy };
-        policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions)?;
+        crate::profile::time(crate::profile::Phase::ActorInference, || {
+            policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions)
+        })?;
         d.actions.clear();
         d.actions.extend(self.actions.iter().map(|&a| a as u8));
         d.rewards.clear();
         d.rewards.resize(self.actions.len(), 0.0);
-        let steps = p.hold(&mut self.env, &self.actions, &mut d.rewards)?;
+        let steps =
+            crate::profile::time(crate::profile::Phase::EnvStep, || p.hold(&mut self.env, &self.actions, &mut d.rewards))?;
         self.window.push_back(d);
         // Time limits are not terminal states: a transition cut short by
         // the episode's end bootstraps from its last observation, with the

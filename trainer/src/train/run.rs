@@ -21,6 +21,7 @@ use super::rollout::{Rollouts, derive_seed, stream};
 use crate::ddpg::Ddpg;
 use crate::learner::{Learner, UpdateStats};
 use crate::maac::Maac;
+use crate::profile::{Phase, time};
 use crate::replay::{Batch, ReplayBuffer};
 
 /// One line of `metrics.jsonl`: a finished episode, and the mean of the
@@ -496,7 +497,7 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
         let mut stats: Vec<UpdateStats> = Vec::new();
         loop {
             let started = Instant::now();
-            let (done, steps) = rollouts.step(&mut buffer)?;
+            let (done, steps) = time(Phase::Rollout, || rollouts.step(&mut buffer))?;
             session.rollout_seconds += started.elapsed().as_secs_f64();
             let before = progress.env_steps;
             progress.env_steps += steps;
@@ -505,12 +506,14 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             let spu = cfg.steps_per_update as u64 * cfg.decision_period as u64;
             if progress.env_steps / spu > before / spu && buffer.len() >= cfg.batch {
                 for _ in 0..cfg.updates_per_cycle {
-                    buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch);
+                    time(Phase::ReplaySample, || {
+                        buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch)
+                    });
                     learner.hold_actors(progress.updates < cfg.actor_warmup);
-                    stats.push(learner.update(&batch, &mut rng));
+                    stats.push(time(Phase::Update, || learner.update(&batch, &mut rng)));
                     progress.updates += 1;
                 }
-                rollouts.set_actors(&learner.export_actors()?);
+                time(Phase::ExportActors, || -> Result<()> { rollouts.set_actors(&learner.export_actors()?); Ok(()) })?;
             }
             if done {
                 break;
@@ -533,7 +536,9 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
                 ..record(env, progress.episodes + j as u64 + 1, &progress, &stats)
             })
             .collect();
-        session.end_batch(&mut progress, &records, || Ok((learner.state()?, learner.export_actors()?)))?;
+        time(Phase::Checkpoint, || {
+            session.end_batch(&mut progress, &records, || Ok((learner.state()?, learner.export_actors()?)))
+        })?;
     }
     let done = ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes);
     session.finish(&progress, done, || learner.export_actors())

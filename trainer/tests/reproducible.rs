@@ -1,0 +1,143 @@
+//! Same seed, same run: two trainings of one config, in this process one
+//! after the other, beside each other on two threads, and in a `trainer`
+//! process of their own, write the same metrics log (every field but the
+//! wall clock) and the same policy file, for every learner.
+//!
+//! At a fixed thread count on one machine. Across machines the figures can
+//! differ: burn's matrix products pick their kernels (AVX2, AVX-512) from
+//! the CPU at run time.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+
+use burn::tensor::Device;
+use fmaac_core::{EnvConfig, ObsScaling};
+use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
+
+/// A run small enough for a debug build that still makes updates: 2 UAVs,
+/// 60-step episodes, the default protocol's levers (decision period,
+/// n-step targets, shared parameters, learned temperature, collision
+/// penalty, big-cargo bonus) switched on from the first episodes.
+fn small(algo: Algo, seed: u64) -> TrainConfig {
+    let mut c = TrainConfig::five_uav_pairdrive(algo);
+    c.env = EnvConfig {
+        num_agents: 2,
+        map_size: 4,
+        num_buildings: 1,
+        episode_len: 60,
+        obs_scaling: ObsScaling::Scaled,
+        pair_drives_cube: true,
+        ..EnvConfig::default()
+    };
+    c.seed = seed;
+    c.episodes = 8;
+    c.envs = 2;
+    c.batch = 32;
+    c.steps_per_update = 4;
+    c.buffer = 10_000;
+    c.checkpoint_every = 4;
+    c.keep_checkpoints_every = 0;
+    c.collision_penalty_from = 2;
+    c.collision_penalty_ramp = 4;
+    match &mut c.hyper {
+        Hyper::Maac(h) => (h.hidden, h.heads) = (32, 2),
+        Hyper::Ddpg(h) => h.hidden = 32,
+        Hyper::Ppo(h) => (h.value_hidden, h.rollout_len, h.epochs, h.minibatches) = (32, 6, 2, 2),
+    }
+    c
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fmaac-reproducible-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+/// The metrics log without its wall-clock field, one value per line.
+fn log_without_clock(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("wall_seconds");
+            v
+        })
+        .collect()
+}
+
+/// What must repeat: the log and the policy file's bytes.
+fn outcome(dir: &Path) -> (Vec<serde_json::Value>, Vec<u8>) {
+    (log_without_clock(dir), std::fs::read(dir.join("policy.safetensors")).unwrap())
+}
+
+fn run(cfg: &TrainConfig, name: &str) -> (Vec<serde_json::Value>, Vec<u8>) {
+    let d = dir(name);
+    let summary = train(&d, cfg.clone(), None, &RunOptions::new(false, false, Device::flex())).unwrap();
+    assert!(summary.updates > 0, "{name}: the run must update");
+    let out = outcome(&d);
+    std::fs::remove_dir_all(&d).ok();
+    out
+}
+
+fn same_run_twice(algo: Algo) {
+    let name = algo.name();
+    let cfg = small(algo, 3);
+    let first = run(&cfg, &format!("{name}-a"));
+    assert_eq!(first.0.len(), 8);
+    // One after the other.
+    let again = run(&cfg, &format!("{name}-b"));
+    assert!(first == again, "{name}: a second run of the same config differs");
+    // Beside another run of another seed, which reseeds burn and trains on
+    // the other thread meanwhile.
+    let (beside, _other) = std::thread::scope(|s| {
+        let a = s.spawn(|| run(&cfg, &format!("{name}-c")));
+        let b = s.spawn(|| run(&small(algo, 4), &format!("{name}-d")));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    assert!(first == beside, "{name}: a run beside another differs");
+    // Another seed is another run.
+    assert!(first.0 != _other.0, "{name}: seeds 3 and 4 trained alike");
+}
+
+#[test]
+fn fmaac_trains_the_same_run_from_the_same_seed() {
+    same_run_twice(Algo::Fmaac);
+}
+
+#[test]
+fn maac_trains_the_same_run_from_the_same_seed() {
+    same_run_twice(Algo::Maac);
+}
+
+#[test]
+fn mappo_trains_the_same_run_from_the_same_seed() {
+    same_run_twice(Algo::Mappo);
+}
+
+#[test]
+fn maddpg_trains_the_same_run_from_the_same_seed() {
+    same_run_twice(Algo::Maddpg);
+}
+
+/// A `trainer` process, run as a user would, and this process train the
+/// same run from the config the process wrote.
+#[test]
+fn a_trainer_process_writes_the_same_run() {
+    let d = dir("process");
+    let flags = "train --algo fmaac --seed 5 --agents 2 --map-size 4 --buildings 1 --episode-len 60 --episodes 8 \
+                 --envs 2 --batch 32 --steps-per-update 4 --buffer 10000 --checkpoint-every 4 \
+                 --keep-checkpoints-every 0 --collision-penalty-from 2 --collision-penalty-ramp 4 --hidden 32 \
+                 --heads 2 --final-eval 0 --final-select off --quiet --out";
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(flags.split_whitespace())
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cfg: TrainConfig = serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap();
+    assert_eq!((cfg.env.num_agents, cfg.episodes, cfg.seed), (2, 8, 5));
+    assert!(run(&cfg, "inside") == outcome(&d), "this process trained another run than the trainer's");
+    std::fs::remove_dir_all(&d).ok();
+}
