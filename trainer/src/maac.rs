@@ -328,8 +328,9 @@ impl Learner for Maac {
             let mean = y.iter().map(|&v| v as f64).sum::<f64>() / y.len().max(1) as f64;
             (Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device), mean)
         };
-        let ((y, target_mean), out) =
-            rayon::join(targets, || time(Phase::CriticForward, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone())));
+        let ((y, target_mean), out) = rayon::join(targets, || {
+            time(Phase::CriticForward, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone()))
+        });
 
         // Critic step: sum over agents of each agent's MSE.
         let q_taken = (out.q * taken).sum_dim(2);

@@ -1127,7 +1127,12 @@ fn main() -> Result<()> {
                     b.speedup_vs_baseline, b.rollout_speedup_vs_baseline
                 );
                 if let Some(p) = &b.profile {
-                    println!("\nprofile of the {} run ({:.1} s of wall time):\n{}", b.learner.algo, p.wall_seconds, p.table());
+                    println!(
+                        "\nprofile of the {} run ({:.1} s of wall time):\n{}",
+                        b.learner.algo,
+                        p.wall_seconds,
+                        p.table()
+                    );
                 }
             }
         }
@@ -1142,7 +1147,11 @@ fn main() -> Result<()> {
                     b.algo, b.agents, b.obs_dim, b.batch, b.ms_per_update, b.min_ms, b.max_ms
                 );
                 if let (Some(f), Some(g), Some(r)) = (b.flops_per_update, b.gflops, b.fraction_of_peak) {
-                    println!("gflop_per_update {:.3}\ngflops {g:.1}\npeak_gflops {:.1}\nfraction_of_peak {r:.2}", f / 1e9, b.peak_gflops);
+                    println!(
+                        "gflop_per_update {:.3}\ngflops {g:.1}\npeak_gflops {:.1}\nfraction_of_peak {r:.2}",
+                        f / 1e9,
+                        b.peak_gflops
+                    );
                 }
                 for g in &b.gemm {
                     println!("  matmul [{} x {}] x [{} x {}]: {:.1} GFLOP/s", g.m, g.k, g.k, g.n, g.gflops);

@@ -261,11 +261,7 @@ impl Profile {
         );
         if self.allocations > 0 {
             let updates = self.phases.iter().find(|p| p.phase == Phase::Update.name()).map_or(0, |p| p.calls);
-            s += &format!(
-                "heap allocations: {} ({:.1} MB)",
-                self.allocations,
-                self.allocated_bytes as f64 / 1e6
-            );
+            s += &format!("heap allocations: {} ({:.1} MB)", self.allocations, self.allocated_bytes as f64 / 1e6);
             if updates > 0 {
                 s += &format!(
                     ", {:.0} per update ({:.2} MB)",

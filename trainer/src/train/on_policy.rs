@@ -19,8 +19,8 @@ use super::rollout::{derive_seed, stream};
 use super::run::{METRICS, RunOptions, RunSummary, Session, record};
 use crate::learner::UpdateStats;
 use crate::ppo::Ppo;
-use crate::profile::{Phase, time};
 use crate::ppo::rollout::{OnPolicyRollouts, Segment};
+use crate::profile::{Phase, time};
 
 /// A fresh PPO learner of the run, initialised from its seed.
 pub fn new_ppo(cfg: &TrainConfig, device: &burn::tensor::Device) -> Result<Ppo> {

@@ -185,8 +185,9 @@ impl Slot {
         d.actions.extend(self.actions.iter().map(|&a| a as u8));
         d.rewards.clear();
         d.rewards.resize(self.actions.len(), 0.0);
-        let steps =
-            crate::profile::time(crate::profile::Phase::EnvStep, || p.hold(&mut self.env, &self.actions, &mut d.rewards))?;
+        let steps = crate::profile::time(crate::profile::Phase::EnvStep, || {
+            p.hold(&mut self.env, &self.actions, &mut d.rewards)
+        })?;
         self.window.push_back(d);
         // Time limits are not terminal states: a transition cut short by
         // the episode's end bootstraps from its last observation, with the

@@ -506,14 +506,15 @@ fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions)
             let spu = cfg.steps_per_update as u64 * cfg.decision_period as u64;
             if progress.env_steps / spu > before / spu && buffer.len() >= cfg.batch {
                 for _ in 0..cfg.updates_per_cycle {
-                    time(Phase::ReplaySample, || {
-                        buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch)
-                    });
+                    time(Phase::ReplaySample, || buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch));
                     learner.hold_actors(progress.updates < cfg.actor_warmup);
                     stats.push(time(Phase::Update, || learner.update(&batch, &mut rng)));
                     progress.updates += 1;
                 }
-                time(Phase::ExportActors, || -> Result<()> { rollouts.set_actors(&learner.export_actors()?); Ok(()) })?;
+                time(Phase::ExportActors, || -> Result<()> {
+                    rollouts.set_actors(&learner.export_actors()?);
+                    Ok(())
+                })?;
             }
             if done {
                 break;
