@@ -306,13 +306,9 @@ impl PolicyFile {
             .collect::<Result<_, _>>()
             .map_err(|e| PolicyError::Container(format!("{e}")))?;
         let meta_json = serde_json::to_string(&self.meta).map_err(|e| PolicyError::Metadata(format!("{e}")))?;
-        // Collected into whatever map type safetensors was built with.
         let md =
-            [("format", FORMAT.to_string()), ("format_version", FORMAT_VERSION.to_string()), ("policy", meta_json)]
-                .into_iter()
-                .map(|(k, v)| (k.to_string(), v))
-                .collect();
-        safetensors::serialize(views, Some(md)).map_err(|e| PolicyError::Container(format!("{e}")))
+            [("format", FORMAT.to_string()), ("format_version", FORMAT_VERSION.to_string()), ("policy", meta_json)];
+        serialize_sorted(views, md).map_err(PolicyError::Container)
     }
 
     /// Checks that the actors can drive an environment built from `cfg`:
@@ -393,4 +389,34 @@ fn read_tensor(st: &SafeTensors<'_>, name: &str, shape: &[usize]) -> Result<Vec<
         return Err(PolicyError::NonFinite { name: name.into() });
     }
     Ok(values)
+}
+
+/// `safetensors::serialize` with its header in sorted key order, so that
+/// the same tensors and metadata always give the same bytes.
+///
+/// safetensors takes the metadata as a `HashMap`, whose order changes from
+/// one map to the next: two writes of one policy file differed in their
+/// bytes (and so in any hash of them) though not in what they hold. The
+/// header is re-written with its keys sorted (`serde_json`'s map is a
+/// `BTreeMap`) and padded with spaces to 8 bytes, as safetensors pads it;
+/// tensor entries carry their own data offsets, so their order in the
+/// header does not matter to readers.
+pub fn serialize_sorted<const M: usize>(
+    views: Vec<(String, TensorView<'_>)>,
+    metadata: [(&str, String); M],
+) -> Result<Vec<u8>, String> {
+    let md = metadata.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    let bytes = safetensors::serialize(views, Some(md)).map_err(|e| format!("{e}"))?;
+    let mut len = [0u8; 8];
+    len.copy_from_slice(bytes.get(..8).ok_or("safetensors wrote no header")?);
+    let n = usize::try_from(u64::from_le_bytes(len)).map_err(|e| format!("{e}"))?;
+    let header = bytes.get(8..8 + n).ok_or("safetensors wrote a header past its end")?;
+    let value: serde_json::Value = serde_json::from_slice(header).map_err(|e| format!("{e}"))?;
+    let mut text = serde_json::to_vec(&value).map_err(|e| format!("{e}"))?;
+    text.resize(text.len().next_multiple_of(8), b' ');
+    let mut out = Vec::with_capacity(bytes.len() - n + text.len());
+    out.extend_from_slice(&(text.len() as u64).to_le_bytes());
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&bytes[8 + n..]);
+    Ok(out)
 }

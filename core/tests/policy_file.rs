@@ -95,6 +95,20 @@ fn write_then_read_gives_the_same_actors_and_logits() {
     }
 }
 
+/// One policy gives one sequence of bytes, however many times it is
+/// written: safetensors' metadata map has a new order each time, and the
+/// header is written sorted.
+#[test]
+fn the_same_policy_is_always_the_same_bytes() {
+    let p = policy(small_fusion(), 3, 4);
+    let first = p.to_bytes().unwrap();
+    for _ in 0..20 {
+        assert!(p.to_bytes().unwrap() == first);
+    }
+    assert_eq!(u64::from_le_bytes(first[..8].try_into().unwrap()) % 8, 0, "the header stays 8-byte padded");
+    assert_eq!(PolicyFile::from_bytes(&first).unwrap(), p);
+}
+
 #[test]
 fn more_uavs_than_actors_reuse_them_round_robin() {
     let p = policy(small_fusion(), 2, 3);

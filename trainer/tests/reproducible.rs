@@ -31,7 +31,7 @@ fn small(algo: Algo, seed: u64) -> TrainConfig {
         ..EnvConfig::default()
     };
     c.seed = seed;
-    c.episodes = 8;
+    c.episodes = 16;
     c.envs = 2;
     c.batch = 32;
     c.steps_per_update = 4;
@@ -68,14 +68,36 @@ fn log_without_clock(dir: &Path) -> Vec<serde_json::Value> {
 }
 
 /// What must repeat: the log and the policy file's bytes.
-fn outcome(dir: &Path) -> (Vec<serde_json::Value>, Vec<u8>) {
+fn outcome(dir: &Path) -> Outcome {
     (log_without_clock(dir), std::fs::read(dir.join("policy.safetensors")).unwrap())
 }
 
-fn run(cfg: &TrainConfig, name: &str) -> (Vec<serde_json::Value>, Vec<u8>) {
+type Outcome = (Vec<serde_json::Value>, Vec<u8>);
+
+/// Where two outcomes part: the first log line and field that differ, or
+/// the policy file; `None` when they are the same.
+fn first_difference(a: &Outcome, b: &Outcome) -> Option<String> {
+    if a.0.len() != b.0.len() {
+        return Some(format!("{} against {} log lines", a.0.len(), b.0.len()));
+    }
+    for (i, (x, y)) in a.0.iter().zip(&b.0).enumerate() {
+        for (key, v) in x.as_object().unwrap() {
+            if y.get(key) != Some(v) {
+                return Some(format!(
+                    "log line {i}, `{key}`: {v} against {}",
+                    y.get(key).unwrap_or(&serde_json::Value::Null)
+                ));
+            }
+        }
+    }
+    (a.1 != b.1).then(|| "the policy files".to_string())
+}
+
+fn run(cfg: &TrainConfig, name: &str) -> Outcome {
     let d = dir(name);
     let summary = train(&d, cfg.clone(), None, &RunOptions::new(false, false, Device::flex())).unwrap();
     assert!(summary.updates > 0, "{name}: the run must update");
+    eprintln!("{name}: {} updates", summary.updates);
     let out = outcome(&d);
     std::fs::remove_dir_all(&d).ok();
     out
@@ -85,10 +107,12 @@ fn same_run_twice(algo: Algo) {
     let name = algo.name();
     let cfg = small(algo, 3);
     let first = run(&cfg, &format!("{name}-a"));
-    assert_eq!(first.0.len(), 8);
+    assert_eq!(first.0.len(), 16);
     // One after the other.
     let again = run(&cfg, &format!("{name}-b"));
-    assert!(first == again, "{name}: a second run of the same config differs");
+    if let Some(d) = first_difference(&first, &again) {
+        panic!("{name}: a second run of the same config differs at {d}");
+    }
     // Beside another run of another seed, which reseeds burn and trains on
     // the other thread meanwhile.
     let (beside, _other) = std::thread::scope(|s| {
@@ -96,7 +120,9 @@ fn same_run_twice(algo: Algo) {
         let b = s.spawn(|| run(&small(algo, 4), &format!("{name}-d")));
         (a.join().unwrap(), b.join().unwrap())
     });
-    assert!(first == beside, "{name}: a run beside another differs");
+    if let Some(d) = first_difference(&first, &beside) {
+        panic!("{name}: a run beside another differs at {d}");
+    }
     // Another seed is another run.
     assert!(first.0 != _other.0, "{name}: seeds 3 and 4 trained alike");
 }
@@ -126,7 +152,7 @@ fn maddpg_trains_the_same_run_from_the_same_seed() {
 #[test]
 fn a_trainer_process_writes_the_same_run() {
     let d = dir("process");
-    let flags = "train --algo fmaac --seed 5 --agents 2 --map-size 4 --buildings 1 --episode-len 60 --episodes 8 \
+    let flags = "train --algo fmaac --seed 5 --agents 2 --map-size 4 --buildings 1 --episode-len 60 --episodes 16 \
                  --envs 2 --batch 32 --steps-per-update 4 --buffer 10000 --checkpoint-every 4 \
                  --keep-checkpoints-every 0 --collision-penalty-from 2 --collision-penalty-ramp 4 --hidden 32 \
                  --heads 2 --final-eval 0 --final-select off --quiet --out";
@@ -137,7 +163,9 @@ fn a_trainer_process_writes_the_same_run() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let cfg: TrainConfig = serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap();
-    assert_eq!((cfg.env.num_agents, cfg.episodes, cfg.seed), (2, 8, 5));
-    assert!(run(&cfg, "inside") == outcome(&d), "this process trained another run than the trainer's");
+    assert_eq!((cfg.env.num_agents, cfg.episodes, cfg.seed), (2, 16, 5));
+    if let Some(d) = first_difference(&run(&cfg, "inside"), &outcome(&d)) {
+        panic!("this process trained another run than the trainer's: {d}");
+    }
     std::fs::remove_dir_all(&d).ok();
 }

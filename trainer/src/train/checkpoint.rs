@@ -83,11 +83,9 @@ impl Checkpoint {
             ("format", FORMAT.to_string()),
             ("format_version", VERSION.to_string()),
             ("state", serde_json::to_string(&header)?),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
-        safetensors::serialize(views, Some(md)).map_err(|e| anyhow!("cannot serialise the checkpoint: {e}"))
+        ];
+        fmaac_core::policy_file::serialize_sorted(views, md)
+            .map_err(|e| anyhow!("cannot serialise the checkpoint: {e}"))
     }
 
     /// Parses a checkpoint; every damage is an error, never a default.
