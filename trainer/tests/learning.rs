@@ -1,37 +1,36 @@
-//! The learning test the trainer issue asks for: a short F-MAAC run on a
-//! small config makes the greedy policy beat random play on evaluation
-//! seeds it never trained on, for two training seeds; and the same for
-//! MAPPO, which must beat every constant action too.
+//! The learning test: a short run of the default protocol on a small
+//! scene makes the greedy policy of F-MAAC, MAAC and MAPPO beat random
+//! play and every constant action on 40 layouts it never trained on, for
+//! two training seeds each.
 //!
-//! Not reproducible run to run yet: the two seeds train side by side in
-//! one process and burn's CPU backend keeps one random generator per
-//! process; the learners now draw their initial parameters under a lock
-//! (`fmaac_trainer::nets::seeded`), but a clean-clone CI run still trained
-//! a different seed 1 (7.38, median 1.53) from the run below, so some
-//! other shared state remains. Until it is found the test asserts only
-//! that each seed beats random play (mean by 2, median); the constant
-//! actions are printed beside it.
+//! The small scene: 2 UAVs, a 4 x 4 map without buildings, 200-step
+//! episodes; the default protocol (`--preset five-uav-pairdrive`: a
+//! decision every 5 physics steps, 3-step targets, shared parameters, the
+//! learned temperature, the big-cargo bonus; its collision charge starts
+//! after these runs end) for 1 000 episodes: 1 596 updates of batch 128
+//! for F-MAAC and MAAC, 640 PPO gradient steps for MAPPO, 4-8 s each in a
+//! release build. The policies are scored under the paper's rules
+//! (`EnvConfig::paper_rules`), as `trainer eval` scores them.
 //!
-//! Small config: 2 UAVs, a 4 x 4 map without buildings, 200-step episodes,
-//! 4 environments, batch 128, an update cycle every 50 steps, tau 0.01 and
-//! reward scale 10 (alpha 0.1: with the paper's 0.01 the actors turn
-//! nearly deterministic within the first updates); 1 000 episodes, about
-//! 8 000 updates, ~100 s in a release build.
-//!
-//! The run from the command line, and its evaluation:
-//! `trainer train --preset paper --algo fmaac --agents 2 --map-size 4 --buildings 0
-//! --episode-len 200 --envs 4 --batch 128 --steps-per-update 50 --episodes
-//! 1000 --tau 0.01 --reward-scale 10 --seed S`, then `trainer eval --policy
-//! runs/fmaac-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
+//! Runs are reproducible (`tests/reproducible.rs`), so each seed's figure
+//! is one number on a given machine; it differs across machines (burn picks
+//! AVX2 or AVX-512 kernels at run time), so the test asserts the margins,
+//! not the figures. The command line, and its evaluation:
+//! `trainer train --algo A --agents 2 --map-size 4 --buildings 0
+//! --episode-len 200 --episodes 1000 --seed S`, then `trainer eval --policy
+//! runs/A-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
 //! --steps 200 --episodes 40 --seed 10000`; `--policy constant:down` and
-//! the other actions give the constant rows. Measured by this test (it
-//! prints them), one run: greedy mean return 19.91 (median 11.90) for
-//! seed 1, the command line's figure, and 22.18 (16.80) for seed 2, against random
-//! play -1.87 (-0.84) and the best constant action, Down, 3.87 (1.64).
-//! Without the lock four runs gave 9.1-29.4 (median 6.6-10.0) for seed 1
-//! and 3.9-23.6 (6.4-8.2) for seed 2. With 200 episodes
-//! (1 600 updates) it was no better than random: the learner needs the
-//! updates.
+//! the other actions give the constant rows. On a 2-core AMD EPYC with
+//! AVX-512 (2026-12-25), greedy mean return (median) for seeds 1-5:
+//! F-MAAC 152.2 (45.0), 133.6 (29.9), 150.6 (106.3), 226.6 (193.8), 250.3
+//! (224.5); MAAC 276.7 (216.3), 232.4 (226.0), 312.4 (296.3), 206.1
+//! (155.9), 278.5 (236.3); MAPPO 285.9 (244.1), 131.0 (24.8), 240.2
+//! (201.0), 217.1 (206.7), 241.5 (201.4); random play -1.87 (-0.84), the
+//! best constant action (Down) 3.87 (1.64). With 500 episodes two of five
+//! MAAC seeds fell to or below Down's median. The paper's protocol on the
+//! same scene (`--preset paper`, 1 000 episodes, 7 996 updates, 46 s)
+//! learned much less there: F-MAAC seed 1 -5.13, below random play; MAAC
+//! seed 2 1.09; MAPPO seed 1 a median of 0.21.
 
 #![allow(clippy::unwrap_used)]
 
@@ -39,46 +38,31 @@ use burn::tensor::Device;
 use fmaac_core::{ActMode, Action, EnvConfig, ObsScaling};
 use fmaac_trainer::eval::{LoadedPolicy, evaluate};
 use fmaac_trainer::stats::Summary;
-use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
+use fmaac_trainer::train::{Algo, RunOptions, TrainConfig, train};
 
-/// The small config, with `algo`'s settings for it.
+/// The small scene under the default protocol, 1 000 episodes.
 fn small(algo: Algo, seed: u64) -> TrainConfig {
-    let mut cfg = TrainConfig::paper(algo);
+    let mut cfg = TrainConfig::five_uav_pairdrive(algo);
     cfg.env = EnvConfig {
         num_agents: 2,
         map_size: 4,
         num_buildings: 0,
         episode_len: 200,
         obs_scaling: ObsScaling::Scaled,
-        ..EnvConfig::default()
+        ..cfg.env
     };
+    cfg.episodes = 1000;
     cfg.checkpoint_every = 100;
+    cfg.keep_checkpoints_every = 0;
     cfg.seed = seed;
-    match &mut cfg.hyper {
-        Hyper::Maac(h) => {
-            (h.tau, h.reward_scale) = (0.01, 10.0);
-            cfg.episodes = 1000;
-            cfg.envs = 4;
-            cfg.batch = 128;
-            cfg.steps_per_update = 50;
-        }
-        // MAPPO's defaults (32 environments, segments of 25 decisions);
-        // 640 episodes are 20 batches, 160 updates of 10 epochs.
-        Hyper::Ppo(_) => cfg.episodes = 640,
-        Hyper::Ddpg(_) => unreachable!("the learning test trains F-MAAC and MAPPO"),
-    }
     cfg
 }
 
-/// Trains `algo` with seed `seed` on the small config and checks its
-/// greedy policy against random play and every constant action on the
-/// same 40 episodes; `beat_constants` also asks it to beat the best
-/// constant action's mean (by 2) and median.
-fn learns(algo: Algo, seed: u64, beat_constants: bool) {
-    // One training at a time in this process: four side by side on two
-    // cores interleave whatever per-process state burn keeps, and a
-    // clean-clone CI run with all four at once trained F-MAAC seed 2 below
-    // random play (-3.24).
+/// Trains `algo` with seed `seed` on the small config and checks that its
+/// greedy policy beats random play and the best constant action, mean (by
+/// 2) and median, on the same 40 episodes.
+fn learns(algo: Algo, seed: u64) {
+    // One training at a time: each keeps both cores busy.
     static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let cfg = small(algo, seed);
@@ -89,7 +73,9 @@ fn learns(algo: Algo, seed: u64, beat_constants: bool) {
     let policy = fmaac_trainer::io::read_policy(&run.policy).unwrap();
 
     // Seeds 10 000.. are not among the training episodes' layouts.
-    let eval = |p: &LoadedPolicy| evaluate(&cfg.env, p, ActMode::Greedy, 40, 10_000, true).unwrap().summary.mean_return;
+    let eval = |p: &LoadedPolicy| {
+        evaluate(&cfg.env.paper_rules(), p, ActMode::Greedy, 40, 10_000, true).unwrap().summary.mean_return
+    };
     let trained = eval(&LoadedPolicy::Neural("trained".into(), Box::new(policy)));
     let random = eval(&LoadedPolicy::Random);
     // Pressing one action whatever the UAV sees (Down earns a positive
@@ -119,43 +105,48 @@ fn learns(algo: Algo, seed: u64, beat_constants: bool) {
         random.mean
     );
     assert!(trained.median > random.median, "{name} seed {seed}: median {:.2} vs random's", trained.median);
-    if beat_constants {
-        assert!(
-            trained.mean > best_mean.1 + 2.0,
-            "{name} seed {seed}: trained {:.2} vs {:?} {:.2}",
-            trained.mean,
-            best_mean.0,
-            best_mean.1
-        );
-        assert!(
-            trained.median > best_median.1,
-            "{name} seed {seed}: median {:.2} vs {:?}'s",
-            trained.median,
-            best_median.0
-        );
-    }
+    assert!(
+        trained.mean > best_mean.1 + 2.0,
+        "{name} seed {seed}: trained {:.2} vs {:?} {:.2}",
+        trained.mean,
+        best_mean.0,
+        best_mean.1
+    );
+    assert!(
+        trained.median > best_median.1,
+        "{name} seed {seed}: median {:.2} vs {:?}'s",
+        trained.median,
+        best_median.0
+    );
     std::fs::remove_dir_all(dir).ok();
 }
 
 #[test]
 fn a_short_fmaac_run_beats_random_and_constant_play_seed_1() {
-    learns(Algo::Fmaac, 1, false);
+    learns(Algo::Fmaac, 1);
 }
 
 #[test]
 fn a_short_fmaac_run_beats_random_and_constant_play_seed_2() {
-    learns(Algo::Fmaac, 2, false);
+    learns(Algo::Fmaac, 2);
 }
 
-/// MAPPO on the same small config: its run is reproducible (its only
-/// random draws besides the locked initialisation are the run's own
-/// streams), so it is held to the constant actions too.
+#[test]
+fn a_short_maac_run_beats_random_and_constant_play_seed_1() {
+    learns(Algo::Maac, 1);
+}
+
+#[test]
+fn a_short_maac_run_beats_random_and_constant_play_seed_2() {
+    learns(Algo::Maac, 2);
+}
+
 #[test]
 fn a_short_mappo_run_beats_random_and_constant_play_seed_1() {
-    learns(Algo::Mappo, 1, true);
+    learns(Algo::Mappo, 1);
 }
 
 #[test]
 fn a_short_mappo_run_beats_random_and_constant_play_seed_2() {
-    learns(Algo::Mappo, 2, true);
+    learns(Algo::Mappo, 2);
 }
