@@ -79,13 +79,18 @@ pub fn resolve(uavs: &mut [Uav], buildings: &[Building], arena: Option<(Real, Re
 }
 
 /// Tracks which contacts exist, to charge each one once when it begins.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ContactTracker {
     previous: Vec<(usize, Obstacle)>,
     current: Vec<(usize, Obstacle)>,
 }
 
 impl ContactTracker {
+    /// Every contact it remembers, of the previous step and this one.
+    pub fn all(&self) -> impl Iterator<Item = &(usize, Obstacle)> {
+        self.previous.iter().chain(&self.current)
+    }
+
     /// Forgets all contacts (a new episode).
     pub fn clear(&mut self) {
         self.previous.clear();

@@ -25,7 +25,7 @@ use crate::world::{CargoId, CargoKind, Carrier, World};
 
 /// Which targets the driving reward uses: the paper's, or with the two
 /// training levers of [`EnvConfig`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Rule {
     /// [`EnvConfig::lone_holder_waits`].
     pub lone_holder_waits: bool,
@@ -64,7 +64,7 @@ impl Rule {
 }
 
 /// Why a UAV flies to its target.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Role {
     /// Holding nothing: the nearest cargo it can take hold of (or, with
     /// [`EnvConfig::assigned_targets`], the waiting cube it is matched to).
@@ -81,7 +81,7 @@ pub enum Role {
 }
 
 /// Identity of a target: which cargo, and why.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 struct TargetKey {
     cargo: CargoId,
     role: Role,
@@ -213,13 +213,23 @@ fn measured(world: &World, u: usize, rule: Rule) -> Option<(TargetKey, bool, Rea
 }
 
 /// Per-UAV memory of the previous target and distance.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct DrivingReward {
     previous: Vec<Option<(TargetKey, bool, Real)>>,
     rule: Rule,
 }
 
 impl DrivingReward {
+    /// How many UAVs' targets it remembers.
+    pub fn previous_len(&self) -> usize {
+        self.previous.len()
+    }
+
+    /// The rule it follows.
+    pub fn rule(&self) -> Rule {
+        self.rule
+    }
+
     /// Remembers every UAV's current target and distance (episode start).
     pub fn reset(&mut self, world: &World, rule: Rule) {
         self.rule = rule;

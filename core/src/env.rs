@@ -1,5 +1,7 @@
 //! The environment: `reset(seed)` and `step(&actions)` over the rules.
 
+pub mod snapshot;
+
 use alloc::vec;
 use alloc::vec::Vec;
 

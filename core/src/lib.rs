@@ -87,6 +87,7 @@ pub mod world;
 pub use action::Action;
 pub use collision::Obstacle;
 pub use config::{ConfigError, EnvConfig, ObsScaling};
+pub use env::snapshot::SnapshotError;
 pub use env::{Env, StepError, StepResult};
 pub use event::Event;
 pub use metrics::EpisodeMetrics;

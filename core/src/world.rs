@@ -61,7 +61,7 @@ impl CargoKind {
 pub struct CargoId(pub u32);
 
 /// Who holds a cargo.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Carrier {
     /// Waiting on its hub (or where a lone holder left it).
     Waiting,
@@ -73,7 +73,7 @@ pub enum Carrier {
 }
 
 /// One cargo cube that is waiting or held (delivered cargo leaves the world).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Cargo {
     /// Its identifier.
     pub id: CargoId,
@@ -105,7 +105,7 @@ impl Cargo {
 }
 
 /// What a UAV holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Hold {
     /// Kind of the held cargo.
     pub kind: CargoKind,
@@ -114,7 +114,7 @@ pub struct Hold {
 }
 
 /// One UAV.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Uav {
     /// Centre, world frame (m).
     pub position: Vec3,
@@ -127,7 +127,7 @@ pub struct Uav {
 }
 
 /// A building: a 1 x 2 x 1 box on one cell.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Building {
     /// The cell it stands on.
     pub cell: Cell,
@@ -136,7 +136,7 @@ pub struct Building {
 }
 
 /// A cargo hub: the pad where cargo of one kind waits.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Hub {
     /// The kind of cargo it serves.
     pub kind: CargoKind,
@@ -160,7 +160,7 @@ pub struct CargoCounts {
 }
 
 /// The whole state of an episode.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct World {
     /// Side of the grid in cells.
     pub map_size: usize,
