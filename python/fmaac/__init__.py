@@ -7,8 +7,10 @@
 - :class:`Policy` - a policy file written by ``trainer`` (``Policy.load``),
   :class:`HeuristicPolicy` (the scripted planner) and :class:`RandomPolicy`.
 
-Errors on bad input are :class:`ConfigError` and :class:`PolicyFileError`
-(both ``ValueError``), or ``ValueError`` for wrong actions.
+Errors on bad input are :class:`ConfigError`, :class:`PolicyFileError` and
+:class:`SnapshotError` (all ``ValueError``), or ``ValueError`` for wrong
+actions. ``Env``, ``VecEnv`` and the PettingZoo env pickle and copy by
+value: the copy continues bit for bit.
 """
 
 from fmaac._fmaac import (
@@ -19,6 +21,7 @@ from fmaac._fmaac import (
     Policy,
     PolicyFileError,
     RandomPolicy,
+    SnapshotError,
     build_info,
 )
 from fmaac.pettingzoo_env import ParallelEnv, parallel_env
@@ -39,6 +42,7 @@ __all__ = [
     "Policy",
     "PolicyFileError",
     "RandomPolicy",
+    "SnapshotError",
     "VecEnv",
     "build_info",
     "parallel_env",

@@ -14,6 +14,9 @@ class ConfigError(ValueError):
 class PolicyFileError(ValueError):
     """A policy file that cannot be read or does not fit the environment."""
 
+class SnapshotError(ValueError):
+    """Bytes that are not an environment snapshot this build can restore."""
+
 def build_info() -> dict[str, Any]:
     """version, avx2, fma, target_arch, debug_assertions of this build."""
 
@@ -31,6 +34,9 @@ class Env:
     def render(self, pixels_per_metre: int = 32) -> npt.NDArray[np.uint8]: ...
     def obs_bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
     def clone(self) -> Env: ...
+    def snapshot(self) -> bytes: ...
+    @staticmethod
+    def from_snapshot(data: bytes) -> Env: ...
     @property
     def config(self) -> dict[str, Any]: ...
     @property

@@ -45,3 +45,17 @@ class VecEnv(_fmaac.VecEnv):
 
     def close(self) -> None:
         pass
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # By value: a VecEnv of the same size, config and thread count, then
+        # every environment's state and the last returned arrays. So
+        # pickle, copy.copy and copy.deepcopy give a VecEnv that steps on
+        # exactly as this one would.
+        return (_restore, (type(self), self.num_envs, self.config, self.threads, self._snapshot()))
+
+
+def _restore(cls: type, num_envs: int, config: dict, threads: int, state: bytes) -> VecEnv:
+    """Rebuilds a pickled :class:`VecEnv` (see ``VecEnv.__reduce__``)."""
+    env = cls(num_envs, config, threads=threads)
+    env._restore(state)
+    return env

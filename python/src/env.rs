@@ -5,7 +5,7 @@ use fmaac_core::sensors::Scale;
 use fmaac_core::{Action, EnvConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use crate::{actions, config, convert, render};
 
@@ -118,6 +118,51 @@ impl Env {
     /// the copy plays on exactly as the original would).
     fn clone(&self) -> Self {
         Self { env: self.env.clone(), actions: self.actions.clone(), reset_once: self.reset_once }
+    }
+
+    /// The whole state as bytes (config, world, random generator, step,
+    /// metrics, the last step's arrays): `Env.from_snapshot` continues
+    /// from it bit for bit, in this process or another. `pickle` and
+    /// `copy` use it.
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let mut bytes = self.env.snapshot();
+        bytes.push(u8::from(self.reset_once));
+        PyBytes::new(py, &bytes)
+    }
+
+    /// An environment restored from `snapshot()`'s bytes; raises
+    /// `SnapshotError` for bytes that are not one.
+    #[staticmethod]
+    fn from_snapshot(data: &[u8]) -> PyResult<Self> {
+        let (reset_once, state) = match data.split_last() {
+            Some((&flag @ (0 | 1), state)) => (flag == 1, state),
+            _ => return Err(crate::SnapshotError::new_err("not an fmaac.Env snapshot (too short or no reset flag)")),
+        };
+        let env = fmaac_core::Env::from_snapshot(state).map_err(|e| crate::SnapshotError::new_err(e.to_string()))?;
+        let n = env.config().num_agents;
+        Ok(Self { env, actions: vec![Action::Hover; n], reset_once })
+    }
+
+    /// Pickling by value: `Env(config)`, then `__setstate__(snapshot())`.
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>,)> {
+        Ok((self.config(py)?,))
+    }
+
+    fn __getstate__<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        self.snapshot(py)
+    }
+
+    fn __setstate__(&mut self, state: &[u8]) -> PyResult<()> {
+        *self = Self::from_snapshot(state)?;
+        Ok(())
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
     }
 
     /// Every config field, defaults included.

@@ -31,6 +31,13 @@ pyo3::create_exception!(
     "A policy file that cannot be read or does not fit the environment; the message says why."
 );
 
+pyo3::create_exception!(
+    fmaac,
+    SnapshotError,
+    pyo3::exceptions::PyValueError,
+    "Bytes that are not an environment snapshot this build can restore (pickle, copy, from_snapshot); the message says why."
+);
+
 /// What this build of the module was compiled for: its version, whether it
 /// assumes AVX2 (wheels must not), and its pointer width.
 #[pyfunction]
@@ -48,7 +55,7 @@ fn build_info(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
 #[pymodule]
 mod _fmaac {
     #[pymodule_export]
-    use super::{ConfigError, PolicyFileError, build_info};
+    use super::{ConfigError, PolicyFileError, SnapshotError, build_info};
     #[pymodule_export]
     use crate::env::Env;
     #[pymodule_export]

@@ -13,7 +13,7 @@ use fmaac_core::{Action, EnvConfig};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 use rayon::prelude::*;
 
 use crate::{actions, config};
@@ -261,6 +261,94 @@ impl VecEnv {
         self.slots.len()
     }
 
+    /// Every environment's whole state, the base seed, and the arrays the
+    /// last call returned, as bytes (`fmaac.VecEnv` pickles with it).
+    fn _snapshot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let mut out = Vec::with_capacity(4096 * self.slots.len());
+        out.extend_from_slice(VEC_MAGIC);
+        out.extend_from_slice(&VEC_VERSION.to_le_bytes());
+        out.extend_from_slice(&self.seed.to_le_bytes());
+        out.push(u8::from(self.started));
+        out.extend_from_slice(&(self.slots.len() as u64).to_le_bytes());
+        for s in &self.slots {
+            let env = s.env.snapshot();
+            out.extend_from_slice(&s.episode.to_le_bytes());
+            out.push(u8::from(s.pending_reset));
+            out.extend_from_slice(&(env.len() as u64).to_le_bytes());
+            out.extend_from_slice(&env);
+        }
+        let obs = self.obs.bind(py).readonly();
+        let rewards = self.rewards.bind(py).readonly();
+        let truncated = self.truncated.bind(py).readonly();
+        let slice_err = |err: numpy::AsSliceError| PyValueError::new_err(err.to_string());
+        obs.as_slice().map_err(slice_err)?.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+        rewards.as_slice().map_err(slice_err)?.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+        out.extend(truncated.as_slice().map_err(slice_err)?.iter().map(|&t| u8::from(t)));
+        Ok(PyBytes::new(py, &out))
+    }
+
+    /// Replaces every environment's state with `_snapshot()`'s bytes, taken
+    /// from a `VecEnv` of the same size and config.
+    fn _restore(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
+        let err = |m: String| crate::SnapshotError::new_err(m);
+        let mut r = Reader(data);
+        if r.take(8).ok() != Some(VEC_MAGIC.as_slice()) {
+            return Err(err("not an fmaac.VecEnv snapshot".into()));
+        }
+        let version = r.u32().map_err(err)?;
+        if version != VEC_VERSION {
+            return Err(err(format!("a VecEnv snapshot of format version {version}; this build reads {VEC_VERSION}")));
+        }
+        let seed = r.u64().map_err(err)?;
+        let started = r.flag().map_err(err)?;
+        let count = r.u64().map_err(err)?;
+        if count != self.slots.len() as u64 {
+            return Err(err(format!("a snapshot of {count} environments for a VecEnv of {}", self.slots.len())));
+        }
+        let mut slots = Vec::with_capacity(self.slots.len());
+        for i in 0..self.slots.len() {
+            let episode = r.u64().map_err(err)?;
+            let pending_reset = r.flag().map_err(err)?;
+            let len = usize::try_from(r.u64().map_err(err)?).map_err(|e| err(e.to_string()))?;
+            let env = fmaac_core::Env::from_snapshot(r.take(len).map_err(err)?)
+                .map_err(|e| err(format!("environment {i}: {e}")))?;
+            if env.config() != &self.cfg {
+                return Err(err(format!("environment {i} has another config than this VecEnv")));
+            }
+            slots.push(Slot { env, episode, pending_reset });
+        }
+        let obs = self.obs.bind(py).clone();
+        let rewards = self.rewards.bind(py).clone();
+        let truncated = self.truncated.bind(py).clone();
+        let (mut obs_rw, mut rew_rw, mut trunc_rw) = (obs.readwrite(), rewards.readwrite(), truncated.readwrite());
+        let slice_err = |e: numpy::AsSliceError| PyValueError::new_err(e.to_string());
+        let (obs_flat, rew_flat, trunc_flat) = (
+            obs_rw.as_slice_mut().map_err(slice_err)?,
+            rew_rw.as_slice_mut().map_err(slice_err)?,
+            trunc_rw.as_slice_mut().map_err(slice_err)?,
+        );
+        let floats = |r: &mut Reader<'_>, out: &mut [f32]| -> Result<(), String> {
+            let bytes = r.take(out.len() * 4)?;
+            for (o, b) in out.iter_mut().zip(bytes.chunks_exact(4)) {
+                *o = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            }
+            Ok(())
+        };
+        let (mut obs_new, mut rew_new) = (vec![0.0; obs_flat.len()], vec![0.0; rew_flat.len()]);
+        floats(&mut r, &mut obs_new).map_err(err)?;
+        floats(&mut r, &mut rew_new).map_err(err)?;
+        let trunc_new: Vec<bool> = r.take(trunc_flat.len()).map_err(err)?.iter().map(|&b| b != 0).collect();
+        if !r.0.is_empty() {
+            return Err(err(format!("{} bytes past the end of the snapshot", r.0.len())));
+        }
+        // Nothing is replaced until every part has been read.
+        obs_flat.copy_from_slice(&obs_new);
+        rew_flat.copy_from_slice(&rew_new);
+        trunc_flat.copy_from_slice(&trunc_new);
+        (self.slots, self.seed, self.started) = (slots, seed, started);
+        Ok(())
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "fmaac.VecEnv({} envs x {} UAVs, {} threads, seed {})",
@@ -289,6 +377,40 @@ impl VecEnv {
         d.set_item("mean_return", PyArray1::from_vec(py, pick(&|m| m.mean_return())))?;
         d.set_item("seed", PyArray1::from_vec(py, self.slots.iter().map(|s| s.env.seed()).collect::<Vec<u64>>()))?;
         Ok(d)
+    }
+}
+
+/// The first bytes of a `VecEnv` snapshot, and its format version.
+const VEC_MAGIC: &[u8; 8] = b"fmaacvec";
+const VEC_VERSION: u32 = 1;
+
+/// Reads a snapshot front to back; every read past its end is an error.
+struct Reader<'a>(&'a [u8]);
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let (head, rest) = self.0.split_at_checked(n).ok_or("the VecEnv snapshot ends early")?;
+        self.0 = rest;
+        Ok(head)
+    }
+
+    fn u32(&mut self) -> Result<u32, String> {
+        let b = self.take(4)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+
+    fn u64(&mut self) -> Result<u64, String> {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(self.take(8)?);
+        Ok(u64::from_le_bytes(a))
+    }
+
+    fn flag(&mut self) -> Result<bool, String> {
+        match self.take(1)?[0] {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(format!("a flag byte of {b}")),
+        }
     }
 }
 
