@@ -8,7 +8,7 @@
 //! decision every 5 physics steps, 3-step targets, shared parameters, the
 //! learned temperature, the big-cargo bonus; its collision charge starts
 //! after these runs end) for 1 000 episodes: 1 596 updates of batch 128
-//! for F-MAAC and MAAC, 640 PPO gradient steps for MAPPO, 4-8 s each in a
+//! for F-MAAC and MAAC, 640 PPO gradient steps for MAPPO, 1-8 s each in a
 //! release build. The policies are scored under the paper's rules
 //! (`EnvConfig::paper_rules`), as `trainer eval` scores them.
 //!
