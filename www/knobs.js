@@ -31,6 +31,19 @@ export const POLICY_KEYS = ['policy', 'policy2'];
 // Names of the built-in drivers in links, and the page's names for them.
 export const BUILT_IN = { planner: 'heuristic', random: 'random' };
 
+// The bundled file a link's policy name means: the file itself
+// ("fmaac.safetensors"), its stem ("fmaac") or its label ("F-MAAC (trained)"),
+// ignoring case; `files` are policies/index.json's entries. Returns the
+// file name, or null when none matches.
+export function bundledFile(name, files) {
+  const want = String(name).trim().toLowerCase();
+  const stem = (file) => file.replace(/\.safetensors$/i, '').toLowerCase();
+  const hit = files.find((p) => p.file.toLowerCase() === want)
+    ?? files.find((p) => stem(p.file) === want)
+    ?? files.find((p) => String(p.label ?? '').toLowerCase() === want);
+  return hit ? hit.file : null;
+}
+
 const byField = new Map(WORLD.map((k) => [k.field, k]));
 
 // Checks one knob's text. Returns { value } or { error } in the page's

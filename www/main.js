@@ -5,7 +5,7 @@
 
 import init, { Playground } from './pkg/fmaac_web.js';
 import * as THREE from 'three';
-import { BUILT_IN, WORLD, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
+import { BUILT_IN, WORLD, bundledFile, check, formatHash, knobOfConfigError, parseHash } from './knobs.js';
 import { cancelFastForward, startFastForward, warmFastForward } from './fast-forward.js';
 import { copyFrame, makeScene } from './scene.js';
 import { makeGovernor } from './quality.js';
@@ -272,7 +272,7 @@ async function main() {
       $('bundled').replaceChildren(new Option('(choose)', ''), ...files.map((p) => new Option(p.label, p.file)));
       $('policy2').append(...files.map((p) => new Option(p.label, p.file)));
     }
-    state.bundledFiles = files.map((p) => p.file);
+    state.bundledFiles = files;
     const wanted = link.values.policy;
     if (wanted && BUILT_IN[wanted]) {
       pg.set_policy(BUILT_IN[wanted]);
@@ -280,9 +280,10 @@ async function main() {
       $('bundled').value = '';
       return;
     }
-    if (wanted && files.some((p) => p.file === wanted)) {
-      $('bundled').value = wanted;
-      if (await loadBundled(wanted)) return;
+    const file = wanted && bundledFile(wanted, files);
+    if (file) {
+      $('bundled').value = file;
+      if (await loadBundled(file)) return;
     } else if (wanted) {
       const names = ['planner', 'random', ...files.map((p) => p.file)].join(', ');
       messages.link.push(`policy "${wanted}" in the link is none of ${names}; using the default policy`);
@@ -342,11 +343,12 @@ async function main() {
   startPolicy().then(async () => {
     const wanted = link.values.policy2;
     if (!wanted) return;
-    if (BUILT_IN[wanted] || state.bundledFiles.includes(wanted)) {
-      $('policy2').value = wanted;
-      if (!(await setSecond(wanted))) $('policy2').value = '';
+    const second = BUILT_IN[wanted] ? wanted : bundledFile(wanted, state.bundledFiles);
+    if (second) {
+      $('policy2').value = second;
+      if (!(await setSecond(second))) $('policy2').value = '';
     } else {
-      const names = ['planner', 'random', ...state.bundledFiles].join(', ');
+      const names = ['planner', 'random', ...state.bundledFiles.map((p) => p.file)].join(', ');
       messages.link.push(`policy2 "${wanted}" in the link is none of ${names}; no second pane`);
       showMessages();
     }

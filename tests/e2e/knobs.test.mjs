@@ -2,7 +2,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { WORLD, check, formatHash, knobOfConfigError, parseHash } from '../../www/knobs.js';
+import { WORLD, bundledFile, check, formatHash, knobOfConfigError, parseHash } from '../../www/knobs.js';
 
 const knob = (key) => WORLD.find((k) => k.key === key);
 
@@ -39,4 +39,16 @@ test("the environment's config errors are told with the knob's label", () => {
   assert.equal(r.knob.key, 'buildings');
   assert.match(r.message, /^Buildings does not fit: the map has 4 cells/);
   assert.equal(knobOfConfigError('no policy file loaded'), null);
+});
+
+test('a link may name a bundled policy by its file, its stem or its label, in any case', () => {
+  const files = [
+    { label: 'F-MAAC (trained)', file: 'fmaac.safetensors', default: true },
+    { label: 'MAAC (trained)', file: 'maac.safetensors' },
+  ];
+  for (const name of ['fmaac.safetensors', 'fmaac', 'FMAAC', ' F-MAAC (trained) ', 'f-maac (trained)']) {
+    assert.equal(bundledFile(name, files), 'fmaac.safetensors', name);
+  }
+  assert.equal(bundledFile('maac', files), 'maac.safetensors');
+  for (const name of ['f-maac', 'mappo', 'planner', '']) assert.equal(bundledFile(name, files), null, name);
 });

@@ -185,6 +185,16 @@ test('the decision period knob overrides the trained one and travels in the link
   });
 });
 
+test('a link may name a bundled policy by its stem or its label', async () => {
+  await withLink('#policy=maac&policy2=F-MAAC%20(trained)&speed=0', async (other) => {
+    await other.waitForFunction(() => document.body.dataset.policyReady === 'true');
+    assert.equal(await other.inputValue('#bundled'), 'maac.safetensors');
+    assert.equal(await other.inputValue('#policy2'), 'fmaac.safetensors');
+    assert.doesNotMatch(await other.textContent('#error'), /in the link/);
+    assert.match(other.url(), /&policy=maac.safetensors&policy2=fmaac.safetensors$/);
+  });
+});
+
 test('a link with an invalid value says so and runs on the default', async () => {
   await withLink('#uavs=banana&policy=nobody.safetensors', async (other) => {
     await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '5');
