@@ -26,7 +26,7 @@ export const RUN = [
 
 // Who flies (when the link names no policy: the bundled default), and who
 // flies the second pane (none: no second pane). Values: `planner`,
-// `random` or a bundled file's name.
+// `random` or a bundled file (see `bundledFile`).
 export const POLICY_KEYS = ['policy', 'policy2'];
 // Names of the built-in drivers in links, and the page's names for them.
 export const BUILT_IN = { planner: 'heuristic', random: 'random' };
