@@ -16,25 +16,25 @@ protocol on the default scene are read (greedy, 100 episodes x 3000 steps,
 seeds 0-99, 5 UAVs); anything else is skipped with a note on stderr. The
 planner and random play come last, as the rows to beat.
 
-    scripts/protocols-table.py docs/results/five-uav*/eval/*.json
+    scripts/protocols-table.py docs/lab/five-uav*/eval/*.json
 
 With `--versus A B` it prints instead the difference of protocol A's
 seed means from protocol B's for each measure, with Welch's 95%
 interval (unequal variances, Welch-Satterthwaite degrees of freedom):
 the issue's "difference between them and its confidence interval".
 
-    scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
+    scripts/protocols-table.py docs/lab/five-uav*/eval/*.json \
         --versus fmaac-pairs-pairdrive maac-pairs-pairdrive
 
 With `--ablation SPEC` it prints the ablation table: for each lever that
-SPEC (a JSON list, docs/results/ablation.json) names with the protocol it
+SPEC (a JSON list, docs/lab/ablation.json) names with the protocol it
 is on in and the one it is off in, both sides' seed means of every
 measure, the worst seed's Score, and on minus off of Score, big cargo and
 collisions with Welch's 95% interval. The table is generated so that a
 new run changes it by a line of SPEC, never by hand-copied figures.
 
-    scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
-        --ablation docs/results/ablation.json
+    scripts/protocols-table.py docs/lab/five-uav*/eval/*.json \
+        --ablation docs/lab/ablation.json
 
 With `--write PAGE` the tables go into PAGE instead of stdout: the
 protocols table, and with `--ablation` the ablation table too, each
@@ -43,8 +43,8 @@ results page is brought up to date by one command after new runs). The
 page is rewritten atomically; a header that is missing or appears twice
 is an error and leaves it as it was.
 
-    scripts/protocols-table.py docs/results/five-uav*/eval/*.json \
-        --ablation docs/results/ablation.json --write docs/results/README.md
+    scripts/protocols-table.py docs/lab/five-uav*/eval/*.json \
+        --ablation docs/lab/ablation.json --write docs/lab/README.md
 
 Needs only the standard library.
 """

@@ -1,4 +1,4 @@
-//! `trainer bench`: throughput measurements that the README quotes.
+//! `trainer bench`: throughput measurements that docs/performance.md quotes.
 
 use std::time::Instant;
 

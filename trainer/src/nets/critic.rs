@@ -222,7 +222,7 @@ fn shared_dissimilarity_values(dv: &AgentLinear, weights: Tensor<3>, se: Tensor<
 /// the scores over the other agents, summed over agents and heads (the
 /// reference adds one such term per agent). `logits` as in [`CriticOut`]:
 /// the scores after the 1/sqrt(d) scaling, so this is 1/d of the
-/// reference's term, which squares the unscaled scores (README, "Training");
+/// reference's term, which squares the unscaled scores (docs/training.md);
 /// scaled by the caller.
 pub fn attention_regulariser(logits: Tensor<3>, batch: usize) -> Tensor<1> {
     let [_, n, _] = logits.dims();
