@@ -58,7 +58,8 @@ import statistics
 import sys
 from pathlib import Path
 
-BASELINES = ("heuristic", "random")
+# The planner is `heuristic` in evaluations written before it was renamed.
+BASELINES = ("planner", "heuristic", "random")
 PROTOCOL = {"seed": 0, "episodes": 100, "steps": 3000}
 
 
@@ -147,7 +148,7 @@ def row(protocol: str, runs: dict[int | None, dict], planner: dict | None) -> st
     seed = protocol_of(run_name(worst["policy"]))[1]
     worst_cell = "" if len(evals) == 1 else f"s{seed}: {worst['score_mean']:.2f}, {worst['big_mean']:.2f}, {worst['collisions_mean']:.1f}"
     cells = [
-        "planner" if protocol == "heuristic" else protocol,
+        "planner" if protocol in ("planner", "heuristic") else protocol,
         str(len(evals)),
         *(mean_sd(key, digits) for _, key, digits in MEASURES),
         worst_cell,
@@ -278,7 +279,7 @@ def ablation(found: dict, rows: list[dict], path: str) -> list[str]:
 
 def protocols(found: dict) -> list[str]:
     """One row per protocol, the planner and random play last."""
-    planner = found.get("heuristic", {}).get(None)
+    planner = found.get("planner", found.get("heuristic", {})).get(None)
     lines = ["| protocol | seeds | Score | small | big | collisions | Score per 1000 m | worst seed: Score, big, collisions | bars met |",
              "|---|---:|---:|---:|---:|---:|---:|---|---|"]
     learned = sorted(p for p in found if p not in BASELINES)

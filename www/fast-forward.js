@@ -57,7 +57,7 @@ function drawEpisodes(series, episodes) {
 }
 
 // Plays `episodes` (the page's knob) of `config` from `seed` for each of
-// `panes` ({ label, policy: 'heuristic' | 'random' | 'file', bytes }).
+// `panes` ({ label, policy: 'planner' | 'random' | 'file', bytes }).
 // Returns the results, filled in as episodes finish: [{ label, episodes }].
 export function startFastForward({ config, seed, sample, k, panes }) {
   const episodes = check({ label: 'Episodes', min: 1, max: 1000 }, $('ff-episodes').value);

@@ -29,7 +29,7 @@ export const RUN = [
 // `random` or a bundled file (see `bundledFile`).
 export const POLICY_KEYS = ['policy', 'policy2'];
 // Names of the built-in drivers in links, and the page's names for them.
-export const BUILT_IN = { planner: 'heuristic', random: 'random' };
+export const BUILT_IN = { planner: 'planner', random: 'random' };
 
 // The bundled file a link's policy name means: the file itself
 // ("fmaac.safetensors"), its stem ("fmaac") or its label ("F-MAAC (trained)"),

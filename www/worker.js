@@ -3,7 +3,7 @@
 // --seed` plays them, so the Scores can be checked against it.
 //
 // In:  { run: { config, seed, episodes, sample, k (0: as trained), rest (as below), panes: [{
-//        policy: 'heuristic' | 'random' | 'file', bytes?: Uint8Array }] } }, { cancel: true } or
+//        policy: 'planner' | 'random' | 'file', bytes?: Uint8Array }] } }, { cancel: true } or
 //        { rest: r } (after each chunk, pause r times the time it took: the
 //        page raises r while its own frames are slow, see fast-forward.js).
 // Out: { progress: { steps, total } }, { episode: { pane, index, seed, score,

@@ -56,43 +56,6 @@ pub struct EnvConfig {
     /// "up". One UAV flies at most about 8.8 m/s, so a building contact
     /// never trips it; two UAVs closing head-on (up to 14 m/s) do.
     pub motor_cutoff: bool,
-    /// **Deviation**, off by default (a training lever): the driving target
-    /// of a lone big-cargo holder is the cube it holds, not the cube's
-    /// destination. The paper pays a lone holder for flying toward the
-    /// destination although it cannot carry the cube alone, so the
-    /// shaping leads it away until it drops the cube (-8) before a partner
-    /// comes; with this on, leaving costs what coming back pays. Left out
-    /// of the JSON when off, so files written with it off stay readable
-    /// by versions that predate it.
-    #[serde(skip_serializing_if = "is_false")]
-    pub lone_holder_waits: bool,
-    /// **Deviation**, off by default (a training lever): a big cube held by
-    /// one UAV calls a partner. The free UAV nearest to it is drawn to it
-    /// by the driving reward, whatever cargo is nearer, and the RADAR's
-    /// destination slot shows every UAV its driving target except a plain
-    /// pick-up: the destination when carrying, the cube for a called UAV
-    /// and (with `lone_holder_waits`) for a lone holder, which so tells
-    /// "alone" from "paired". The paper's RADAR has no such signal and its
-    /// reward pulls every free UAV to the nearest cargo, so partners seldom
-    /// come. It changes what the actors read: a policy file trained with it
-    /// plays with it ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
-    /// Left out of the JSON when off.
-    #[serde(skip_serializing_if = "is_false")]
-    pub partner_call: bool,
-    /// **Deviation**, off by default (a training lever): each cube that
-    /// wants a UAV (waiting to be picked up, or held alone and waiting for
-    /// a partner) draws one free UAV by the driving reward, matched
-    /// greedily nearest pair first as the scripted planner assigns its
-    /// fetches; the free UAVs left over have no driving target. The RADAR's
-    /// destination slot shows each UAV its target (zeros for a free UAV
-    /// with none), so a UAV reads whether it is the one to go. The paper's
-    /// rule pulls every free UAV to the nearest cube. (Measured in
-    /// docs/results: it does not stop the learners crowding the small hub,
-    /// where the pick-up still pays whoever touches the cube.) It changes
-    /// what the actors read, like `partner_call`, and overrides it. Left
-    /// out of the JSON when off.
-    #[serde(skip_serializing_if = "is_false")]
-    pub assigned_targets: bool,
     /// **Deviation**, off by default (a training lever): the two holders of
     /// a big cube are paid the driving reward for the cube's approach to
     /// its destination (the cube hangs at the pair's midpoint), not each
@@ -103,6 +66,23 @@ pub struct EnvConfig {
     /// out of the JSON when off.
     #[serde(skip_serializing_if = "is_false")]
     pub pair_drives_cube: bool,
+}
+
+/// Training levers that earlier versions had in the config and this one
+/// dropped, each measured and found not to help (docs/results, "What did
+/// not work"); commit 599e379 is the last that has them.
+pub const REMOVED_FIELDS: [&str; 3] = ["lone_holder_waits", "partner_call", "assigned_targets"];
+
+/// The removed training lever (see [`REMOVED_FIELDS`]) that a JSON object
+/// of config fields sets, if any, and why it cannot be read.
+pub fn removed_field(
+    fields: &serde_json::Map<alloc::string::String, serde_json::Value>,
+) -> Option<alloc::string::String> {
+    let field = REMOVED_FIELDS.iter().find(|f| fields.contains_key(**f))?;
+    Some(alloc::format!(
+        "`{field}` is no longer a setting: it was a training lever that did not help (docs/results, \"What did \
+         not work\"); commit 599e379 still reads it"
+    ))
 }
 
 fn is_false(b: &bool) -> bool {
@@ -122,9 +102,6 @@ impl Default for EnvConfig {
             obs_scaling: ObsScaling::Raw,
             arena_margin: None,
             motor_cutoff: false,
-            lone_holder_waits: false,
-            partner_call: false,
-            assigned_targets: false,
             pair_drives_cube: false,
         }
     }
@@ -268,33 +245,21 @@ impl EnvConfig {
                 reason: alloc::format!("a config must be a JSON object of EnvConfig fields, got {kind}"),
             });
         }
+        if let serde_json::Value::Object(fields) = &value
+            && let Some(reason) = removed_field(fields)
+        {
+            return Err(ConfigError::Json { reason });
+        }
         let cfg: Self = serde_json::from_value(value).map_err(json)?;
         cfg.validate()?;
         Ok(cfg)
     }
 
-    /// The same scene under the paper's rules: without the training
-    /// levers (`lone_holder_waits`, `partner_call`, `assigned_targets`,
-    /// `pair_drives_cube`).
-    /// Evaluations score every policy on it, so the planner and random
-    /// play read the paper's observations; a policy file trained with a
-    /// lever that changes what its actors read turns it back on for them
-    /// ([`PolicyFile::adapt_env`](crate::PolicyFile::adapt_env)).
+    /// The same scene under the paper's rules: without the training lever
+    /// `pair_drives_cube` (it changes only rewards). Evaluations score every
+    /// policy on it.
     pub fn paper_rules(&self) -> Self {
-        Self {
-            lone_holder_waits: false,
-            partner_call: false,
-            assigned_targets: false,
-            pair_drives_cube: false,
-            ..self.clone()
-        }
-    }
-
-    /// Whether a training lever makes the RADAR's destination slot show the
-    /// driving target (`partner_call` or `assigned_targets`), so a policy
-    /// file trained with it must play with it.
-    pub fn shows_driving_target(&self) -> bool {
-        self.partner_call || self.assigned_targets
+        Self { pair_drives_cube: false, ..self.clone() }
     }
 
     /// RADAR slots for other UAVs after resolving the default.
@@ -310,21 +275,16 @@ mod tests {
     #[test]
     fn the_training_levers_are_written_only_when_on() {
         let off = serde_json::to_string(&EnvConfig::default()).unwrap();
-        for name in ["lone_holder_waits", "partner_call", "assigned_targets", "pair_drives_cube"] {
-            assert!(!off.contains(name), "{off}");
-        }
+        assert!(!off.contains("pair_drives_cube"), "{off}");
         assert_eq!(EnvConfig::from_json(&off).unwrap(), EnvConfig::default());
-        for (on, name) in [
-            (EnvConfig { lone_holder_waits: true, ..EnvConfig::default() }, "lone_holder_waits"),
-            (EnvConfig { partner_call: true, ..EnvConfig::default() }, "partner_call"),
-            (EnvConfig { assigned_targets: true, ..EnvConfig::default() }, "assigned_targets"),
-            (EnvConfig { pair_drives_cube: true, ..EnvConfig::default() }, "pair_drives_cube"),
-        ] {
-            let text = serde_json::to_string(&on).unwrap();
-            assert!(text.contains(&alloc::format!("\"{name}\":true")), "{text}");
-            assert_eq!(EnvConfig::from_json(&text).unwrap(), on);
-            assert_eq!(on.paper_rules(), EnvConfig::default());
-        }
+        let on = EnvConfig { pair_drives_cube: true, ..EnvConfig::default() };
+        let text = serde_json::to_string(&on).unwrap();
+        assert!(text.contains("\"pair_drives_cube\":true"), "{text}");
+        assert_eq!(EnvConfig::from_json(&text).unwrap(), on);
+        assert_eq!(on.paper_rules(), EnvConfig::default());
+        // A lever this version dropped is refused with its reason.
+        let err = alloc::format!("{}", EnvConfig::from_json(r#"{"partner_call": true}"#).unwrap_err());
+        assert!(err.contains("partner_call") && err.contains("no longer a setting"), "{err}");
     }
 
     #[test]

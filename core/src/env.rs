@@ -215,15 +215,7 @@ impl Env {
     }
 
     fn observe(&mut self) {
-        let targets = Rule::shown(&self.cfg);
-        sensors::observe_all(
-            &self.world,
-            &self.layout,
-            targets,
-            &self.scale,
-            &mut self.observations,
-            &mut self.scratch,
-        );
+        sensors::observe_all(&self.world, &self.layout, &self.scale, &mut self.observations, &mut self.scratch);
     }
 
     /// The current observations, UAV-major.

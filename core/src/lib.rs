@@ -22,14 +22,6 @@
 //!   fail, taken from a 0.85 m lattice in the spawn box, then stacked above
 //!   it ([`layout`]);
 //! - an optional arena bound, off by default ([`EnvConfig::arena_margin`]);
-//! - optionally, a lone big-cargo holder's driving target is its cube, not
-//!   the destination; off by default ([`EnvConfig::lone_holder_waits`]);
-//! - optionally, a lone holder calls the nearest free UAV: its driving
-//!   target is the cube and the RADAR's destination slot shows it; off by
-//!   default ([`EnvConfig::partner_call`]);
-//! - optionally, each cube that wants a UAV draws one free UAV, matched
-//!   nearest pair first, and the RADAR's destination slot shows each UAV
-//!   its target; off by default ([`EnvConfig::assigned_targets`]);
 //! - optionally, a big cube's two holders are paid for the cube's approach
 //!   to its destination, not their own; off by default
 //!   ([`EnvConfig::pair_drives_cube`]);

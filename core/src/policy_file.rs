@@ -258,6 +258,13 @@ impl PolicyFile {
             return Err(PolicyError::Version { found: version });
         }
         let json = md.get("policy").ok_or_else(|| PolicyError::Metadata("no \"policy\" entry".into()))?;
+        // A file trained with a lever this version dropped says which.
+        if let Ok(serde_json::Value::Object(m)) = serde_json::from_str::<serde_json::Value>(json)
+            && let Some(serde_json::Value::Object(env)) = m.get("env")
+            && let Some(reason) = crate::config::removed_field(env)
+        {
+            return Err(PolicyError::Metadata(format!("its env config cannot be read: {reason}")));
+        }
         let meta: PolicyMeta = serde_json::from_str(json).map_err(|e| PolicyError::Metadata(format!("{e}")))?;
         meta.check()?;
 
@@ -326,22 +333,6 @@ impl PolicyFile {
                 self.meta.layout.radar_slots
             )));
         }
-        // What the RADAR's destination slot shows depends on these three.
-        let shown =
-            |c: &EnvConfig| (c.partner_call, c.assigned_targets, c.shows_driving_target() && c.lone_holder_waits);
-        if shown(cfg) != shown(&self.meta.env) {
-            let says = |c: &EnvConfig| {
-                format!(
-                    "partner_call {}, assigned_targets {} (lone_holder_waits {})",
-                    c.partner_call, c.assigned_targets, c.lone_holder_waits
-                )
-            };
-            return Err(PolicyError::Incompatible(format!(
-                "the actors were trained with {}, the environment has {}; set them as the file's env says",
-                says(&self.meta.env),
-                says(cfg)
-            )));
-        }
         if cfg.obs_scaling != self.meta.obs_scaling {
             return Err(PolicyError::Incompatible(format!(
                 "the actors were trained on {:?} observations, the environment gives {:?}",
@@ -351,24 +342,10 @@ impl PolicyFile {
         Ok(())
     }
 
-    /// `cfg` with the observation settings these actors need (RADAR slots,
-    /// scaling and, for a file trained with [`EnvConfig::partner_call`] or
-    /// [`EnvConfig::assigned_targets`], that lever and the lone-holder rule
-    /// it shows), so any number of UAVs can be driven round-robin.
+    /// `cfg` with the observation settings these actors need (RADAR slots
+    /// and scaling), so any number of UAVs can be driven round-robin.
     pub fn adapt_env(&self, cfg: EnvConfig) -> EnvConfig {
-        let trained = &self.meta.env;
-        // Without a lever that changes the RADAR the lone-holder rule only
-        // shapes rewards, so the caller's choice stands.
-        let lone_holder_waits =
-            if trained.shows_driving_target() { trained.lone_holder_waits } else { cfg.lone_holder_waits };
-        EnvConfig {
-            radar_slots: Some(self.meta.layout.radar_slots),
-            obs_scaling: self.meta.obs_scaling,
-            partner_call: trained.partner_call,
-            assigned_targets: trained.assigned_targets,
-            lone_holder_waits,
-            ..cfg
-        }
+        EnvConfig { radar_slots: Some(self.meta.layout.radar_slots), obs_scaling: self.meta.obs_scaling, ..cfg }
     }
 }
 

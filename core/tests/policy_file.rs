@@ -129,29 +129,27 @@ fn more_uavs_than_actors_reuse_them_round_robin() {
     assert_eq!(p.check_env(&p.adapt_env(cfg)), Ok(()));
 }
 
-/// `partner_call` and `assigned_targets` change what the RADAR's last slot
-/// shows, so a file trained with one plays with it (and its lone-holder
-/// rule), and one trained without it refuses an environment that has it.
+/// A file trained with a lever this version dropped (`partner_call`, ...)
+/// fails to load with an error that names the lever and why.
 #[test]
-fn a_file_trained_with_a_radar_lever_plays_with_it() {
-    let plain = EnvConfig { num_agents: 2, ..EnvConfig::default() };
-    let levers = [
-        ("partner_call", EnvConfig { partner_call: true, lone_holder_waits: true, ..plain.clone() }),
-        ("assigned_targets", EnvConfig { assigned_targets: true, lone_holder_waits: true, ..plain.clone() }),
-    ];
-    for (name, with) in levers {
-        let mut p = policy(small_fusion(), 2, 3);
-        assert!(matches!(p.check_env(&with), Err(PolicyError::Incompatible(m)) if m.contains(name)));
-        // Without the lever the lone-holder rule only shapes rewards: it stays.
-        let expect = EnvConfig { radar_slots: Some(1), lone_holder_waits: true, ..plain.clone() };
-        assert_eq!(p.adapt_env(with.clone()), expect);
-        p.meta.env = with.clone();
-        assert!(matches!(p.check_env(&plain), Err(PolicyError::Incompatible(m)) if m.contains(name)));
-        let adapted = p.adapt_env(EnvConfig { num_agents: 5, ..EnvConfig::default() });
-        assert!(adapted.lone_holder_waits);
-        assert_eq!((adapted.partner_call, adapted.assigned_targets), (with.partner_call, with.assigned_targets));
-        assert_eq!(p.check_env(&adapted), Ok(()));
+fn a_file_trained_with_a_removed_lever_says_so() {
+    let bytes = policy(small_fusion(), 2, 3).to_bytes().unwrap();
+    // The file's JSON header, with the lever written into the metadata's
+    // env config as an earlier version wrote it.
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
+    let mut meta: serde_json::Value = serde_json::from_str(header["__metadata__"]["policy"].as_str().unwrap()).unwrap();
+    meta["env"]["partner_call"] = serde_json::Value::Bool(true);
+    header["__metadata__"]["policy"] = serde_json::Value::String(meta.to_string());
+    let mut text = serde_json::to_vec(&header).unwrap();
+    while text.len() % 8 != 0 {
+        text.push(b' ');
     }
+    let mut patched = (text.len() as u64).to_le_bytes().to_vec();
+    patched.extend_from_slice(&text);
+    patched.extend_from_slice(&bytes[8 + n..]);
+    let err = PolicyFile::from_bytes(&patched).unwrap_err().to_string();
+    assert!(err.contains("partner_call") && err.contains("no longer a setting"), "{err}");
 }
 
 /// Weights that pass validation but overflow on real observations give

@@ -18,39 +18,21 @@ fn config() -> impl Strategy<Value = EnvConfig> {
         any::<bool>(),
         proptest::option::of(0.0f32..3.0),
         any::<bool>(),
-        (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()),
+        any::<bool>(),
     )
-        .prop_map(
-            |(
-                agents,
-                map,
-                buildings,
-                (small, big),
-                len,
-                slots,
-                scaled,
-                arena,
-                cutoff,
-                (waits, call, assigned, pair),
-            )| {
-                EnvConfig {
-                    num_agents: agents,
-                    map_size: map,
-                    num_buildings: buildings.min(map * map - 3),
-                    max_small: small,
-                    max_big: big,
-                    episode_len: len,
-                    radar_slots: slots,
-                    obs_scaling: if scaled { ObsScaling::Scaled } else { ObsScaling::Raw },
-                    arena_margin: arena,
-                    motor_cutoff: cutoff,
-                    lone_holder_waits: waits,
-                    partner_call: call,
-                    assigned_targets: assigned,
-                    pair_drives_cube: pair,
-                }
-            },
-        )
+        .prop_map(|(agents, map, buildings, (small, big), len, slots, scaled, arena, cutoff, pair)| EnvConfig {
+            num_agents: agents,
+            map_size: map,
+            num_buildings: buildings.min(map * map - 3),
+            max_small: small,
+            max_big: big,
+            episode_len: len,
+            radar_slots: slots,
+            obs_scaling: if scaled { ObsScaling::Scaled } else { ObsScaling::Raw },
+            arena_margin: arena,
+            motor_cutoff: cutoff,
+            pair_drives_cube: pair,
+        })
 }
 
 proptest! {
@@ -112,7 +94,7 @@ proptest! {
         fields in proptest::collection::vec((0usize..12, json_value()), 0..6),
     ) {
         const NAMES: [&str; 12] = ["num_agents", "map_size", "num_buildings", "max_small", "max_big", "episode_len",
-            "radar_slots", "obs_scaling", "arena_margin", "motor_cutoff", "lone_holder_waits", "nonsense"];
+            "radar_slots", "obs_scaling", "arena_margin", "motor_cutoff", "partner_call", "nonsense"];
         let body: Vec<String> = fields.iter().map(|(k, v)| format!("\"{}\": {v}", NAMES[*k])).collect();
         let text = format!("{{{}}}", body.join(", "));
         if let Ok(cfg) = EnvConfig::from_json(&text) {

@@ -3,7 +3,6 @@
 
 #![allow(clippy::unwrap_used)]
 
-use fmaac_core::driving::{Role, Rule};
 use fmaac_core::math::{Vec3, distance};
 use fmaac_core::params::RAY_LENGTH;
 use fmaac_core::world::{Building, Carrier};
@@ -51,34 +50,6 @@ fn heading(from: Vec3, to: Vec3) -> Action {
 /// Parks UAV `u` high above a far corner so it takes part in nothing.
 fn park(env: &mut Env, u: usize) {
     place(env, u, Vec3::new(-6.0 + u as f32, 9.0, -6.0));
-}
-
-/// The scene of the driving-target tests: UAV 0 holds the big cube alone
-/// (resting on it), every other UAV parked out of the way. Returns the env
-/// and the big and small cubes' positions.
-fn lone_holder_scene(cfg: EnvConfig) -> (Env, Vec3, Vec3) {
-    let n = cfg.num_agents;
-    let mut env = Env::new(cfg).unwrap();
-    env.reset(3);
-    let (cube, small) = (cargo_pos(&env, CargoKind::Big), cargo_pos(&env, CargoKind::Small));
-    for u in 1..n {
-        park(&mut env, u);
-    }
-    place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
-    step(&mut env, &vec![H; n]);
-    assert!(matches!(env.world().uavs[0].holding, Some(h) if h.kind == CargoKind::Big));
-    (env, cube, small)
-}
-
-/// The RADAR's last slot of UAV `u`: destination (or target) and distance.
-fn last_slot(env: &Env, u: usize) -> Vec<f32> {
-    let o = env.observation(u).unwrap();
-    o[o.len() - 4..].to_vec()
-}
-
-/// What the last slot holds for a point `p` seen from `at` (raw units).
-fn shown(p: Vec3, at: Vec3) -> Vec<f32> {
-    vec![p.x, p.y, p.z, distance(at, p)]
 }
 
 #[test]
@@ -469,7 +440,7 @@ fn the_driving_target_is_the_nearest_cube_then_the_destination() {
     let cfg = EnvConfig { num_agents: 1, num_buildings: 0, ..EnvConfig::default() };
     let mut env = Env::new(cfg).unwrap();
     let (small, big) = (cargo_pos(&env, CargoKind::Small), cargo_pos(&env, CargoKind::Big));
-    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, Rule::default()).unwrap().1;
+    let target = |env: &Env| fmaac_core::driving::target(env.world(), 0).unwrap().1;
     place(&mut env, 0, big + Vec3::new(0.0, 3.0, 0.0));
     assert_eq!(target(&env), big, "over the big cube");
     place(&mut env, 0, small + Vec3::new(0.0, 3.0, 0.0));
@@ -480,55 +451,6 @@ fn the_driving_target_is_the_nearest_cube_then_the_destination() {
     let held = env.world().uavs[0].holding.unwrap();
     let dest = env.world().cargo.iter().find(|c| c.id == held.cargo).unwrap().destination;
     assert_eq!(target(&env), dest, "carrying: the destination, not the cube");
-}
-
-/// A lone big-cargo holder flying one step away from its cube: the
-/// paper's rule pays it for the approach to the destination; with
-/// `lone_holder_waits` the target is the cube, so the same step costs half
-/// the distance it gained from the cube. Pairing switches both holders to
-/// the destination without a jump.
-#[test]
-fn a_lone_holder_waits_by_its_cube_when_the_option_is_on() {
-    for waits in [false, true] {
-        let cfg = EnvConfig { num_agents: 2, num_buildings: 0, lone_holder_waits: waits, ..EnvConfig::default() };
-        let mut env = Env::new(cfg).unwrap();
-        env.reset(3);
-        let cube = cargo_pos(&env, CargoKind::Big);
-        park(&mut env, 1);
-        place(&mut env, 0, cube + Vec3::new(0.0, 0.92, 0.0));
-        step(&mut env, &[H, H]);
-        let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
-        let rule = Rule { lone_holder_waits: waits, ..Rule::default() };
-        let target = |env: &Env| fmaac_core::driving::target(env.world(), 0, rule).unwrap().1;
-        assert_eq!(target(&env), if waits { cube } else { dest }, "waits {waits}");
-
-        // One step toward the destination, from rest 2 m above the cube.
-        place(&mut env, 0, cube + Vec3::new(0.0, 2.0, 0.0));
-        let action = heading(cube, dest);
-        let p0 = env.world().uavs[0].position;
-        let (r, ev) = step(&mut env, &[action, H]);
-        assert!(ev.is_empty(), "{ev:?}");
-        let p1 = env.world().uavs[0].position;
-        let goal = if waits { cube } else { dest };
-        let expect = 0.5 * (distance(p0, goal) - distance(p1, goal));
-        assert!((r[0] - expect).abs() < 1e-6, "waits {waits}: {} vs {expect}", r[0]);
-        assert!(if waits { r[0] < 0.0 } else { r[0] > 0.0 }, "waits {waits}: {}", r[0]);
-
-        // A partner joins while UAV 0 still drifts toward the destination.
-        // With the option both are now drawn to the destination and the
-        // step of the switch pays no driving reward (d_prev restarts);
-        // without it UAV 0's target is unchanged and the drift is paid.
-        place(&mut env, 1, cube + Vec3::new(0.92, 0.0, 0.0));
-        let (r, ev) = step(&mut env, &[H, H]);
-        assert!(matches!(ev[..], [Event::BigPaired { first: 0, second: 1, .. }]), "{ev:?}");
-        assert_eq!(r[1], 20.0);
-        if waits {
-            assert_eq!(r[0], 10.0);
-        } else {
-            assert!(r[0] > 10.0, "{}", r[0]);
-        }
-        assert_eq!(target(&env), dest);
-    }
 }
 
 /// `pair_drives_cube`: once paired, both holders are paid for the cube's
@@ -562,121 +484,6 @@ fn a_pair_is_paid_for_its_cubes_approach_when_the_option_is_on() {
         if on {
             assert!(c1 != c0, "the cube follows the pair's midpoint");
         }
-    }
-}
-
-/// `partner_call`: UAV 0 holds the big cube alone; UAV 1, the free UAV
-/// nearest to it, is called though the small cube is nearer to it, and
-/// UAV 2 (further from the big cube) keeps its pick-up. The RADAR's last
-/// slot shows the called UAV its cube and the lone holder (which waits) its
-/// cube too, not the destination; without the lever UAV 1 chases the small
-/// cube and reads zeros there. One driving step pays the approach to the
-/// called cube.
-#[test]
-fn a_lone_holder_calls_the_nearest_free_uav_when_the_option_is_on() {
-    for call in [false, true] {
-        let cfg = EnvConfig {
-            num_agents: 3,
-            num_buildings: 0,
-            lone_holder_waits: true,
-            partner_call: call,
-            ..EnvConfig::default()
-        };
-        let (mut env, cube, small) = lone_holder_scene(cfg);
-        let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
-
-        // UAV 1 a quarter of the way from the small cube to the big one,
-        // UAV 2 on the far side of the small cube: both nearer to the small.
-        let one = small + (cube - small) * 0.25 + Vec3::new(0.0, 3.0, 0.0);
-        let two = small - (cube - small) * 0.5 + Vec3::new(0.0, 3.0, 0.0);
-        place(&mut env, 1, one);
-        place(&mut env, 2, two);
-        let rule = Rule { lone_holder_waits: true, partner_call: call, ..Rule::default() };
-        let target = |env: &Env, u| fmaac_core::driving::target(env.world(), u, rule).unwrap();
-        let expect_one = if call { (Role::Join, cube) } else { (Role::PickUp, small) };
-        assert_eq!(target(&env, 1), expect_one, "call {call}");
-        assert_eq!(target(&env, 2), (Role::PickUp, small), "call {call}");
-        assert_eq!(target(&env, 0), (Role::Wait, cube), "call {call}");
-
-        if call {
-            assert_eq!(last_slot(&env, 1), shown(cube, one));
-            assert_eq!(last_slot(&env, 0), shown(cube, env.world().uavs[0].position));
-        } else {
-            assert_eq!(last_slot(&env, 1), vec![0.0; 4]);
-            assert_eq!(last_slot(&env, 0), shown(dest, env.world().uavs[0].position));
-        }
-        assert_eq!(last_slot(&env, 2), vec![0.0; 4], "a plain pick-up shows nothing");
-
-        // One step of UAV 1 toward the big cube pays the approach with the
-        // call, and the retreat from the small cube without it.
-        let action = heading(one, cube);
-        let (r, ev) = step(&mut env, &[H, action, H]);
-        assert!(ev.is_empty(), "{ev:?}");
-        let p1 = env.world().uavs[1].position;
-        let goal = if call { cube } else { small };
-        let expect = 0.5 * (distance(one, goal) - distance(p1, goal));
-        assert!((r[1] - expect).abs() < 1e-5, "call {call}: {} vs {expect}", r[1]);
-        assert!(if call { r[1] > 0.0 } else { r[1] < 0.0 }, "call {call}: {}", r[1]);
-    }
-}
-
-/// `assigned_targets`: UAV 0 holds the big cube alone and waits; of the
-/// three free UAVs, UAV 1 (3 m over the small cube) is the nearest pair and
-/// takes the small cube, UAV 2 (4 m over the big cube) the nearer of the
-/// two left to the lone-held cube, and UAV 3 has no target. The RADAR's
-/// last slot shows each its target (the small cube for a plain pick-up
-/// too) and UAV 3 zeros; a step of UAV 3 toward the small cube pays
-/// nothing. Without the lever every free UAV chases the nearest cube.
-#[test]
-fn each_cube_draws_one_free_uav_when_targets_are_assigned() {
-    for assigned in [false, true] {
-        let cfg = EnvConfig {
-            num_agents: 4,
-            num_buildings: 0,
-            lone_holder_waits: true,
-            assigned_targets: assigned,
-            ..EnvConfig::default()
-        };
-        let (mut env, cube, small) = lone_holder_scene(cfg);
-
-        let one = small + Vec3::new(0.0, 3.0, 0.0);
-        let two = cube + Vec3::new(0.0, 4.0, 0.0);
-        let three = small - (cube - small) * 0.5 + Vec3::new(0.0, 3.0, 0.0);
-        for (u, p) in [(1, one), (2, two), (3, three)] {
-            place(&mut env, u, p);
-        }
-        // The geometry the matching is computed from, by hand.
-        assert!(distance(one, small) < distance(two, cube));
-        assert!(distance(two, cube) < distance(three, cube) && distance(two, cube) < distance(one, cube));
-        assert!(distance(three, small) < distance(three, cube) && distance(two, small) > distance(two, cube));
-
-        let rule = Rule { lone_holder_waits: true, assigned, ..Rule::default() };
-        let target = |env: &Env, u| fmaac_core::driving::target(env.world(), u, rule);
-        assert_eq!(target(&env, 0), Some((Role::Wait, cube)));
-        assert_eq!(target(&env, 1), Some((Role::PickUp, small)));
-        let role_two = if assigned { Role::Join } else { Role::PickUp };
-        assert_eq!(target(&env, 2), Some((role_two, cube)));
-        assert_eq!(target(&env, 3), if assigned { None } else { Some((Role::PickUp, small)) });
-
-        if assigned {
-            assert_eq!(last_slot(&env, 0), shown(cube, env.world().uavs[0].position));
-            assert_eq!(last_slot(&env, 1), shown(small, one));
-            assert_eq!(last_slot(&env, 2), shown(cube, two));
-        } else {
-            let dest = env.world().cargo.iter().find(|c| c.position == cube).unwrap().destination;
-            assert_eq!(last_slot(&env, 0), shown(dest, env.world().uavs[0].position));
-            assert_eq!(last_slot(&env, 1), vec![0.0; 4]);
-            assert_eq!(last_slot(&env, 2), vec![0.0; 4]);
-        }
-        assert_eq!(last_slot(&env, 3), vec![0.0; 4]);
-
-        let action = heading(three, small);
-        let (r, ev) = step(&mut env, &[H, H, H, action]);
-        assert!(ev.is_empty(), "{ev:?}");
-        let p3 = env.world().uavs[3].position;
-        let expect = if assigned { 0.0 } else { 0.5 * (distance(three, small) - distance(p3, small)) };
-        assert!((r[3] - expect).abs() < 1e-5, "assigned {assigned}: {} vs {expect}", r[3]);
-        assert!(assigned || r[3] > 0.0, "{}", r[3]);
     }
 }
 

@@ -18,8 +18,7 @@ def parallel_env(config: dict | None = None, render_mode: str | None = None, **o
     ``config`` is a dict of ``EnvConfig`` fields (``num_agents``,
     ``num_buildings``, ``map_size``, ``max_small``, ``max_big``,
     ``episode_len``, ``radar_slots``, ``obs_scaling``, ``arena_margin``,
-    ``motor_cutoff``, ``lone_holder_waits``, ``partner_call``,
-    ``assigned_targets``, ``pair_drives_cube``); keyword
+    ``motor_cutoff``, ``pair_drives_cube``); keyword
     overrides win over it, missing fields keep the paper's defaults.
     ``render_mode="rgb_array"`` makes ``render()`` return a top-down
     picture.

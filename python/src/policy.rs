@@ -134,9 +134,8 @@ impl Policy {
     }
 
     /// `config` (a dict, or the defaults) with the observation settings
-    /// these actors read (RADAR slots, scaling and, for a file trained with
-    /// one, `partner_call` or `assigned_targets` and its
-    /// `lone_holder_waits`), so an `Env`, `parallel_env` or `VecEnv` built
+    /// these actors read (RADAR slots and scaling), so an `Env`,
+    /// `parallel_env` or `VecEnv` built
     /// from it feeds them, for any number of UAVs.
     #[pyo3(signature = (config = None, **overrides))]
     fn env_config<'py>(

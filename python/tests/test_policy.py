@@ -27,7 +27,7 @@ def play(policy, config, seed):
 def test_a_policy_plays_the_episode_trainer_eval_plays(trainer, name):
     steps, seed = 400, 3
     if name == "heuristic":
-        policy, arg = fmaac.HeuristicPolicy(), "heuristic"
+        policy, arg = fmaac.HeuristicPolicy(), "planner"
         config = {"episode_len": steps}
     else:
         path = BUNDLED / f"{name}.safetensors"

@@ -19,9 +19,9 @@ from fmaac.tune.trainable import checkpoint_episodes, read_episodes  # noqa: E40
 
 # The learning test's small scene, smaller networks, a checkpoint every 2 episodes.
 SMALL = {
-    "preset": "paper", "algo": "fmaac", "agents": 2, "map-size": 4, "buildings": 0, "episode-len": 200, "envs": 2,
-    "batch": 32, "steps-per-update": 50, "tau": 0.01, "reward-scale": 10, "hidden": 32,
-    "buffer": 20000, "checkpoint-every": 2,
+    "config": "paper", "algo": "fmaac", "env.num_agents": 2, "env.map_size": 4, "env.num_buildings": 0,
+    "env.episode_len": 200, "envs": 2, "batch": 32, "steps_per_update": 50, "fmaac.tau": 0.01,
+    "fmaac.reward_scale": 10, "fmaac.hidden": 32, "buffer": 20000, "checkpoint_every": 2,
 }
 
 

@@ -11,7 +11,7 @@ def test_experiments_name_their_runs_as_trainer_experiment_does():
     trials = experiment_trials("fig9", [1, 2], episodes=50, envs=2, episode_len=300)
     assert [t.name for t in trials] == [f"{a}-s{s}" for a in ("ddpg", "maddpg", "maac", "fmaac") for s in (1, 2)]
     t = trials[-1]
-    assert t.args == ("--preset", "paper", "--algo", "fmaac", "--seed", "2", "--episodes", "50", "--envs", "2", "--episode-len", "300")
+    assert t.args == ("--config", "paper", "--algo", "fmaac", "--seed", "2", "--episodes", "50", "--envs", "2", "--set", "env.episode_len=300")
     assert experiment_trials("table7", [1])[0].episodes == 150_000
     with pytest.raises(ValueError, match="fig9"):
         experiment_trials("fig11", [1])
@@ -19,9 +19,9 @@ def test_experiments_name_their_runs_as_trainer_experiment_does():
 
 def test_a_sweep_is_its_grid_times_its_samples_and_repeats():
     spec = {
-        "base": {"algo": "maac", "episodes": 100, "share": True},
-        "grid": {"seed": [1, 2], "team-reward": [0.25, 0.5]},
-        "random": {"lr-actor": {"loguniform": [1e-4, 1e-2]}, "heads": {"choice": [2, 4]}},
+        "base": {"algo": "maac", "episodes": 100, "maac.shared": True},
+        "grid": {"seed": [1, 2], "team_reward": [0.25, 0.5]},
+        "random": {"maac.lr_actor": {"loguniform": [1e-4, 1e-2]}, "maac.heads": {"choice": [2, 4]}},
         "samples": 3,
     }
     trials = sweep_trials(spec, rng_seed=7)
@@ -29,9 +29,10 @@ def test_a_sweep_is_its_grid_times_its_samples_and_repeats():
     assert trials == sweep_trials(spec, rng_seed=7), "the same file means the same trials"
     assert trials != sweep_trials(spec, rng_seed=8)
     for t in trials:
-        assert "--share" in t.args and t.args[t.args.index("--algo") + 1] == "maac"
-        lr = float(t.args[t.args.index("--lr-actor") + 1])
-        assert 1e-4 <= lr <= 1e-2 and t.args[t.args.index("--heads") + 1] in ("2", "4")
+        sets = dict(t.args[i + 1].split("=", 1) for i, a in enumerate(t.args) if a == "--set")
+        assert sets["maac.shared"] == "true" and t.args[t.args.index("--algo") + 1] == "maac"
+        lr = float(sets["maac.lr_actor"])
+        assert 1e-4 <= lr <= 1e-2 and sets["maac.heads"] in ("2", "4")
 
 
 @pytest.mark.parametrize(

@@ -159,7 +159,7 @@ async function openLink(hash) {
 test('a link restores the scene it names', async () => {
   await withLink('#uavs=8&seed=3&policy=planner&speed=4', async (other) => {
     await other.waitForFunction(() => document.querySelector('#stat-uavs').textContent === '8');
-    assert.equal(await other.inputValue('#policy'), 'heuristic');
+    assert.equal(await other.inputValue('#policy'), 'planner');
     assert.equal(await other.inputValue('#speed'), '4');
     assert.equal(await other.inputValue('input[name=seed]'), '3');
     assert.equal(await other.textContent('#error'), '');
@@ -307,7 +307,7 @@ test('side by side: a second policy in lockstep on the same layout, within the f
     assert.ok(a.length > 0);
     assert.deepEqual(b, a, 'identical building buffers');
     assert.deepEqual(await other.evaluate(() => [window.fmaac.playground.policy_name(), window.fmaac.second().policy_name()]),
-      ['heuristic', 'file']);
+      ['planner', 'file']);
     assert.match(other.url(), /policy=planner&policy2=maac.safetensors$/);
     // Lockstep: both panes at the same step, each with its own figures.
     await other.waitForFunction(() => window.fmaac.playground.stats().steps > 200);

@@ -380,7 +380,7 @@ pub fn train_rate(cfg: &crate::train::TrainConfig, device: &burn::tensor::Device
 }
 
 /// `learner` and `baseline` each trained `episodes` episodes of the
-/// default protocol (`TrainConfig::five_uav_pairdrive`: its decision
+/// default protocol (`configs/default.toml`: its decision
 /// period, environments, update cadence and batch) on `env`, one after the
 /// other; with `profile`, the learner's run is profiled
 /// ([`crate::profile`]).
@@ -393,7 +393,7 @@ pub fn train(
     profile: bool,
 ) -> Result<TrainBench> {
     let config = |algo| {
-        let mut c = crate::train::TrainConfig::five_uav_pairdrive(algo);
+        let mut c = crate::train::TrainConfig::default_protocol(algo);
         let pair_drives_cube = env.pair_drives_cube || c.env.pair_drives_cube;
         c.env = EnvConfig { obs_scaling: fmaac_core::ObsScaling::Scaled, pair_drives_cube, ..env.clone() };
         c.episodes = episodes;

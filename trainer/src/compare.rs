@@ -104,8 +104,8 @@ impl Run {
     pub fn read(dir: &Path) -> Result<Self> {
         let cfg_path = dir.join("config.json");
         let text = fs::read_to_string(&cfg_path).with_context(|| format!("{} is not a run folder", dir.display()))?;
-        let config: TrainConfig =
-            serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", cfg_path.display()))?;
+        let config = TrainConfig::from_json(&text)
+            .with_context(|| format!("{} is not a valid run config", cfg_path.display()))?;
         let log_path = dir.join("metrics.jsonl");
         let text = fs::read_to_string(&log_path).with_context(|| format!("cannot read {}", log_path.display()))?;
         let log = text
@@ -117,8 +117,6 @@ impl Run {
                     .with_context(|| format!("{} line {} is not an episode", log_path.display(), k + 1))
             })
             .collect::<Result<Vec<EpisodeRecord>>>()?;
-        // Curves are the learners' own episodes, not the planner's.
-        let log = log.into_iter().filter(|e| !e.guided).collect();
         Ok(Self { dir: dir.to_path_buf(), config, log })
     }
 
@@ -139,7 +137,6 @@ pub fn run_label(cfg: &TrainConfig) -> String {
                 Dissimilarity::Paper => "paper",
                 Dissimilarity::Off => "off",
                 Dissimilarity::PreActivation => "pre-activation",
-                Dissimilarity::Centred => "centred",
             };
             format!("fmaac (DV {dv})")
         }
@@ -157,19 +154,13 @@ pub fn run_label(cfg: &TrainConfig) -> String {
     lever(
         cfg.collision_penalty > 0.0,
         match (cfg.collision_penalty_from, cfg.collision_penalty_ramp) {
-            (0, 0) => format!("crash{}", cfg.collision_penalty),
-            (from, 0) => format!("crash{}@{from}", cfg.collision_penalty),
-            (from, ramp) => format!("crash{}@{from}+{ramp}", cfg.collision_penalty),
+            (0, 0) => format!("penalty{}", cfg.collision_penalty),
+            (from, 0) => format!("penalty{}@{from}", cfg.collision_penalty),
+            (from, ramp) => format!("penalty{}@{from}+{ramp}", cfg.collision_penalty),
         },
     );
     lever(cfg.big_bonus > 0.0, format!("big+{}", cfg.big_bonus));
-    lever(cfg.env.lone_holder_waits, "wait".into());
-    lever(cfg.env.partner_call, "call".into());
-    lever(cfg.env.assigned_targets, "assign".into());
     lever(cfg.env.pair_drives_cube, "pairdrive".into());
-    if let Some(n) = cfg.train_max_small {
-        lever(true, format!("small{n}"));
-    }
     if let Hyper::Maac(h) = &cfg.hyper {
         lever(h.shared, "shared".into());
         lever(h.target_entropy.is_some(), format!("H{}", h.target_entropy.unwrap_or_default()));
@@ -177,10 +168,6 @@ pub fn run_label(cfg: &TrainConfig) -> String {
         lever(h.critic_weight_decay != paper.critic_weight_decay, format!("wd{}", h.critic_weight_decay));
         lever(h.attention_reg != paper.attention_reg, format!("attreg{}", h.attention_reg));
     }
-    lever(cfg.guide_envs > 0, format!("guided{}", cfg.guide_envs));
-    // Actors started from a file (a curriculum stage, a fine-tune, an
-    // imitation warm start) are another protocol than a fresh start.
-    lever(cfg.init_actors.is_some(), "init".into());
     // The reference normalises rewards and (by batch norm) inputs; runs
     // without either learn from other numbers.
     lever(!cfg.normalise_rewards, "raw".into());
@@ -263,8 +250,7 @@ pub fn band_of(label: &str, runs: &[&Run], window: usize, kind: BandKind, metric
             BandKind::Std => (s.mean - s.std, s.mean + s.std),
             BandKind::Range => (s.min, s.max),
         };
-        // The run's own episode numbers: with guided episodes left out,
-        // the k-th curve point is not episode k + 1.
+        // The run's own episode numbers (a log may start late).
         b.x.push(runs.first().and_then(|r| r.log.get(k)).map_or((k + 1) as f64, |e| e.episode as f64));
         b.mean.push(s.mean);
         b.lo.push(lo);
@@ -277,7 +263,7 @@ pub fn band_of(label: &str, runs: &[&Run], window: usize, kind: BandKind, metric
 /// standard deviation across seeds.
 #[derive(Clone, Debug, Serialize)]
 pub struct TableRow {
-    /// Learner (or `random`, `heuristic`).
+    /// Learner (or `random`, `planner`).
     pub label: String,
     /// Runs (seeds) evaluated.
     pub runs: usize,
@@ -416,7 +402,7 @@ pub fn compare(dirs: &[PathBuf], out: &Path, opts: &CompareOptions) -> Result<Co
         }
         if opts.references {
             let env = fmaac_core::EnvConfig { episode_len: opts.eval_steps, ..runs[0].config.env.paper_rules() };
-            for (name, p) in [("random", LoadedPolicy::Random), ("heuristic", LoadedPolicy::Heuristic)] {
+            for (name, p) in [("random", LoadedPolicy::Random), ("planner", LoadedPolicy::Planner)] {
                 let rep = evaluate(&env, &p, ActMode::Greedy, opts.eval_episodes, opts.eval_seed, opts.quiet)?;
                 let path = out.join("eval").join(format!("{name}.json"));
                 crate::io::write_atomic(&path, serde_json::to_string_pretty(&rep)?.as_bytes())?;
@@ -490,26 +476,21 @@ mod tests {
         }
         assert_eq!(run_label(&c), "fmaac (DV paper)");
         if let Hyper::Maac(h) = &mut c.hyper {
-            (h.dissimilarity, h.critic_weight_decay, h.attention_reg) = (Dissimilarity::Centred, 0.0, 0.01);
+            (h.dissimilarity, h.critic_weight_decay, h.attention_reg) = (Dissimilarity::Off, 0.0, 0.01);
         }
-        assert_eq!(run_label(&c), "fmaac (DV centred) wd0 attreg0.01");
+        assert_eq!(run_label(&c), "fmaac (DV off) wd0 attreg0.01");
         assert_eq!(run_label(&TrainConfig::paper(Algo::Maddpg)), "maddpg");
         let mut c = TrainConfig { decision_period: 5, n_step: 3, team_reward: 0.5, ..TrainConfig::paper(Algo::Maac) };
         if let Hyper::Maac(h) = &mut c.hyper {
             (h.shared, h.target_entropy) = (true, Some(1.0));
         }
         assert_eq!(run_label(&c), "maac k5 n3 team0.5 shared H1");
-        c.env.lone_holder_waits = true;
-        c.train_max_small = Some(10);
-        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait small10 shared H1");
-        c.env.assigned_targets = true;
-        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1");
-        c.init_actors = Some("stage1/policy.safetensors".into());
-        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init");
+        c.env.pair_drives_cube = true;
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 pairdrive shared H1");
         c.normalise_rewards = false;
-        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init raw");
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 pairdrive shared H1 raw");
         c.env.obs_scaling = ObsScaling::Raw;
-        assert_eq!(run_label(&c), "maac k5 n3 team0.5 wait assign small10 shared H1 init raw rawobs");
+        assert_eq!(run_label(&c), "maac k5 n3 team0.5 pairdrive shared H1 raw rawobs");
     }
 
     /// Runs of one protocol with different episode budgets are told apart

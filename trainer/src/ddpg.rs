@@ -204,7 +204,7 @@ impl Learner for Ddpg {
         let actor_loss = to_vec(actor_total.clone())[0] as f64;
         let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
         grads::clip_per_agent(&mut g, &self.nets.actors, n, self.hyper.clip);
-        let lr = self.nets.actor_lr(self.hyper.lr_actor);
+        let lr = self.hyper.lr_actor;
         let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
         self.nets.actors = self.nets.actor_optim.step(lr, actors, g);
 
@@ -233,14 +233,6 @@ impl Learner for Ddpg {
 
     fn restore(&mut self, state: &LearnerState) -> Result<()> {
         self.nets.restore(state)
-    }
-
-    fn load_actors(&mut self, actors: &[fmaac_core::nn::Actor]) -> Result<()> {
-        self.nets.load_actors(actors, &self.device)
-    }
-
-    fn hold_actors(&mut self, hold: bool) {
-        self.nets.hold_actors = hold;
     }
 }
 

@@ -78,8 +78,8 @@ pub struct DiagnoseReport {
     pub horizon: usize,
     /// The entropy weight alpha used for the soft term.
     pub alpha: f64,
-    /// The training-only charge per contact the returns pay, as the
-    /// collision price's schedule stood at the checkpoint.
+    /// The training-only collision penalty per contact the returns pay, as
+    /// its schedule stood at the checkpoint.
     pub collision_penalty: f64,
     /// The reward normaliser's mean and standard deviation used.
     pub reward_mean: f64,
@@ -128,7 +128,7 @@ pub fn diagnose(dir: &Path, opts: &DiagnoseOptions, device: &burn::tensor::Devic
         if cfg.normalise_rewards { normaliser(dir, ckpt.progress.episodes)? } else { (0.0, 1.0) };
 
     // The rewards of the checkpoint's time: a kept checkpoint from before
-    // the collision charge's schedule completed learned the charge then.
+    // the collision penalty's schedule completed learned the penalty then.
     let p = cfg.protocol_at(ckpt.progress.episodes.saturating_sub(1));
     let (gamma, k) = (p.gamma as f64, p.decision_period.max(1));
     if !(gamma > 0.0 && gamma < 1.0) {

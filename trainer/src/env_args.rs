@@ -1,4 +1,6 @@
-//! Environment flags shared by every subcommand, and the config file.
+//! Environment flags shared by the subcommands that play episodes (not
+//! `train`, whose scene is its config file's `[env]`), and the JSON file
+//! they may start from.
 
 use std::path::PathBuf;
 
@@ -10,9 +12,9 @@ use fmaac_core::EnvConfig;
 #[derive(Args, Clone, Debug, Default)]
 pub struct EnvArgs {
     /// JSON file with environment settings (fields of `EnvConfig`; missing
-    /// fields keep their defaults).
+    /// fields keep their defaults), before the flags below.
     #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
+    pub env_file: Option<PathBuf>,
     /// Number of UAVs [default: 5].
     #[arg(long)]
     pub agents: Option<usize>,
@@ -28,24 +30,6 @@ pub struct EnvArgs {
     /// Big cargo per episode [default: 100].
     #[arg(long)]
     pub max_big: Option<u32>,
-    /// Draw a lone big-cargo holder's driving reward to its cube instead of
-    /// the destination it cannot reach alone (a deviation from the paper's
-    /// rewards; see `EnvConfig::lone_holder_waits`).
-    #[arg(long)]
-    pub lone_holder_waits: bool,
-    /// Let a lone big-cargo holder call the nearest free UAV: its driving
-    /// reward and the RADAR's destination slot point it at the cube (a
-    /// deviation that changes the observation; the policy file records it;
-    /// see `EnvConfig::partner_call`).
-    #[arg(long)]
-    pub partner_call: bool,
-    /// Match each cube that wants a UAV to one free UAV, nearest pair
-    /// first: its driving reward and the RADAR's destination slot point
-    /// only that UAV at the cube, and free UAVs left over have no target (a
-    /// deviation that changes the observation; the policy file records it;
-    /// see `EnvConfig::assigned_targets`).
-    #[arg(long)]
-    pub assigned_targets: bool,
     /// Pay the two holders of a big cube the driving reward for the cube's
     /// approach to its destination, not each for its own, so a pair is not
     /// drawn together on the way (a deviation from the paper's rewards; see
@@ -57,7 +41,7 @@ pub struct EnvArgs {
 impl EnvArgs {
     /// The resolved, validated config; `episode_len` overrides the file.
     pub fn resolve(&self, episode_len: Option<u32>) -> Result<EnvConfig> {
-        let mut cfg = match &self.config {
+        let mut cfg = match &self.env_file {
             Some(path) => load_config(path)?,
             None => EnvConfig::default(),
         };
@@ -78,15 +62,6 @@ impl EnvArgs {
         }
         if let Some(v) = episode_len {
             cfg.episode_len = v;
-        }
-        if self.lone_holder_waits {
-            cfg.lone_holder_waits = true;
-        }
-        if self.partner_call {
-            cfg.partner_call = true;
-        }
-        if self.assigned_targets {
-            cfg.assigned_targets = true;
         }
         if self.pair_drives_cube {
             cfg.pair_drives_cube = true;
@@ -113,12 +88,12 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let file = dir.join("env.json");
         std::fs::write(&file, r#"{"num_agents": 3, "obs_scaling": "scaled"}"#).unwrap();
-        let args = EnvArgs { config: Some(file.clone()), buildings: Some(5), ..EnvArgs::default() };
+        let args = EnvArgs { env_file: Some(file.clone()), buildings: Some(5), ..EnvArgs::default() };
         let cfg = args.resolve(Some(300)).unwrap();
         assert_eq!((cfg.num_agents, cfg.num_buildings, cfg.episode_len), (3, 5, 300));
-        assert!(!cfg.lone_holder_waits);
-        let waits = EnvArgs { lone_holder_waits: true, ..args.clone() };
-        assert!(waits.resolve(None).unwrap().lone_holder_waits);
+        assert!(!cfg.pair_drives_cube);
+        let pairs = EnvArgs { pair_drives_cube: true, ..args.clone() };
+        assert!(pairs.resolve(None).unwrap().pair_drives_cube);
         assert_eq!(cfg.obs_scaling, fmaac_core::ObsScaling::Scaled);
 
         std::fs::write(&file, r#"{"num_agent": 3}"#).unwrap();

@@ -22,7 +22,7 @@ pub enum PolicySpec {
     /// Uniformly random actions.
     Random,
     /// The scripted planner.
-    Heuristic,
+    Planner,
     /// One action every step (`constant:down`): the floor that shows a
     /// learner reads its observations.
     Constant(Action),
@@ -35,8 +35,9 @@ impl FromStr for PolicySpec {
     fn from_str(s: &str) -> Result<Self> {
         match s {
             "random" => Ok(Self::Random),
-            "heuristic" => Ok(Self::Heuristic),
-            "" => bail!("empty policy: expected \"random\", \"heuristic\", \"constant:ACTION\" or a policy file path"),
+            // `heuristic`: the planner's name in earlier versions.
+            "planner" | "heuristic" => Ok(Self::Planner),
+            "" => bail!("empty policy: expected \"random\", \"planner\", \"constant:ACTION\" or a policy file path"),
             s if s.starts_with("constant:") => {
                 let name = &s["constant:".len()..];
                 Action::from_name(name).map(Self::Constant).with_context(|| {
@@ -55,7 +56,7 @@ pub enum LoadedPolicy {
     /// Uniformly random actions.
     Random,
     /// The scripted planner.
-    Heuristic,
+    Planner,
     /// One action every step.
     Constant(Action),
     /// Trained actors, with the name of their file.
@@ -67,7 +68,7 @@ impl PolicySpec {
     pub fn load(&self) -> Result<LoadedPolicy> {
         Ok(match self {
             Self::Random => LoadedPolicy::Random,
-            Self::Heuristic => LoadedPolicy::Heuristic,
+            Self::Planner => LoadedPolicy::Planner,
             Self::Constant(a) => LoadedPolicy::Constant(*a),
             Self::File(path) => {
                 LoadedPolicy::Neural(path.display().to_string(), Box::new(crate::io::read_policy(path)?))
@@ -77,12 +78,12 @@ impl PolicySpec {
 }
 
 impl PolicySpec {
-    /// A short label for tables and figures: `random`, `heuristic`, the
+    /// A short label for tables and figures: `random`, `planner`, the
     /// run folder of a `policy.safetensors`, or else the file's stem.
     pub fn label(&self) -> String {
         match self {
             Self::Random => "random".into(),
-            Self::Heuristic => "heuristic".into(),
+            Self::Planner => "planner".into(),
             Self::Constant(a) => format!("constant:{}", a.name()),
             Self::File(path) => {
                 let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -100,7 +101,7 @@ impl LoadedPolicy {
     fn name(&self) -> String {
         match self {
             Self::Random => "random".into(),
-            Self::Heuristic => "heuristic".into(),
+            Self::Planner => "planner".into(),
             Self::Constant(a) => format!("constant:{}", a.name()),
             Self::Neural(path, _) => path.clone(),
         }
@@ -132,7 +133,7 @@ impl LoadedPolicy {
     fn build(&self, cfg: &EnvConfig) -> Box<dyn Policy + Send> {
         match self {
             Self::Random => Box::new(RandomPolicy),
-            Self::Heuristic => Box::new(HeuristicPolicy::new(Scale::for_config(cfg))),
+            Self::Planner => Box::new(HeuristicPolicy::new(Scale::for_config(cfg))),
             Self::Constant(a) => Box::new(ConstantPolicy(*a)),
             Self::Neural(_, file) => Box::new(NeuralPolicy::new(file.actors.clone())),
         }
@@ -364,7 +365,7 @@ mod tests {
         let label = |s: &str| s.parse::<PolicySpec>().unwrap().label();
         assert_eq!(label("runs/fmaac-s1/policy.safetensors"), "fmaac-s1");
         assert_eq!(label("www/policies/maac.safetensors"), "maac");
-        assert_eq!(label("heuristic"), "heuristic");
+        assert_eq!((label("planner"), label("heuristic")), ("planner".into(), "planner".into()));
         assert_eq!(label("constant:Down"), "constant:down");
         let err = "constant:sideways".parse::<PolicySpec>().unwrap_err().to_string();
         assert!(err.contains("sideways") && err.contains("hover, forward"), "{err}");

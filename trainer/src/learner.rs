@@ -24,13 +24,6 @@ pub trait Learner {
     fn state(&self) -> Result<LearnerState>;
     /// Puts a snapshot back; on error the learner is left as it was.
     fn restore(&mut self, state: &LearnerState) -> Result<()>;
-    /// Replaces the actors (and their targets) by `actors`, e.g. a policy
-    /// file's, keeping the critic; on error nothing changes.
-    fn load_actors(&mut self, actors: &[Actor]) -> Result<()>;
-    /// While `hold` is set, updates train the critic and leave the actors
-    /// (and so their targets) where they are: their optimiser steps with a
-    /// zero learning rate, so its moments are ready when the hold ends.
-    fn hold_actors(&mut self, hold: bool);
     /// The critic's value of every action of every agent, `[agents, batch,
     /// 7]` agent-major, for joint observations and actions given
     /// agent-major (`[agents, batch, obs]`, `[agents, batch]`), with the
@@ -145,22 +138,13 @@ pub struct ActorCritic<C: Module> {
     pub actor_optim: ModuleOptimizer,
     /// The critic's Adam.
     pub critic_optim: ModuleOptimizer,
-    /// Step the actors with a zero learning rate ([`Learner::hold_actors`]).
-    pub hold_actors: bool,
 }
 
 impl<C: Module> ActorCritic<C> {
     /// Fresh networks; the targets start as copies.
     pub fn new(actors: ActorBank, critic: C, actor_optim: ModuleOptimizer, critic_optim: ModuleOptimizer) -> Self {
         let (target_actors, target_critic) = (actors.valid(), critic.valid());
-        Self { target_actors, target_critic, actors, critic, actor_optim, critic_optim, hold_actors: false }
-    }
-
-    /// The rate of the actors' next step, `lr` or 0 while they are held.
-    /// Held actors still step: Adam's moments learn the gradients' scale,
-    /// so the first real steps after the hold are not full-size.
-    pub fn actor_lr(&self, lr: f64) -> f64 {
-        if self.hold_actors { 0.0 } else { lr }
+        Self { target_actors, target_critic, actors, critic, actor_optim, critic_optim }
     }
 
     /// The actors in plain Rust.
@@ -201,30 +185,6 @@ impl<C: Module> ActorCritic<C> {
         let actor_optim = state.optimizer(&self.actor_optim, "actors")?;
         (self.critic, self.target_critic, self.critic_optim) = (critic, target_critic, critic_optim);
         (self.actors, self.target_actors, self.actor_optim) = (actors, target_actors, actor_optim);
-        Ok(())
-    }
-
-    /// Starts the actors and their targets from `actors`, which must have
-    /// the architecture, layout and count of the current ones. They are new
-    /// parameters, so Adam's moments for them start at zero. On error
-    /// nothing changes.
-    pub fn load_actors(&mut self, actors: &[Actor], device: &burn::tensor::Device) -> Result<()> {
-        let bank = ActorBank::from_core(actors, device)?;
-        let current = &self.actors;
-        if bank.agents() != current.agents() {
-            return Err(anyhow!("{} actors given, the run has {} agents", bank.agents(), current.agents()));
-        }
-        if bank.arch() != current.arch() || bank.layout() != current.layout() {
-            return Err(anyhow!(
-                "the given actors are {:?} over {} inputs; the run's are {:?} over {}",
-                bank.arch(),
-                bank.layout().len(),
-                current.arch(),
-                current.layout().len()
-            ));
-        }
-        self.target_actors = bank.valid();
-        self.actors = bank;
         Ok(())
     }
 

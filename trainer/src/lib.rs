@@ -13,7 +13,6 @@ pub mod env_args;
 pub mod eval;
 pub mod experiment;
 pub mod fpenv;
-pub mod imitate;
 pub mod init;
 pub mod io;
 pub mod learner;

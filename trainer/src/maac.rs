@@ -271,14 +271,6 @@ impl Learner for Maac {
         Ok(())
     }
 
-    fn load_actors(&mut self, actors: &[fmaac_core::nn::Actor]) -> Result<()> {
-        self.nets.load_actors(actors, &self.device)
-    }
-
-    fn hold_actors(&mut self, hold: bool) {
-        self.nets.hold_actors = hold;
-    }
-
     fn critic_values(&self, obs: &[f32], actions: &[u8], batch: usize) -> Result<Vec<f32>> {
         let (n, d) = (self.agents, self.obs_dim);
         if obs.len() != n * batch * d || actions.len() != n * batch {
@@ -386,7 +378,7 @@ impl Learner for Maac {
         drop(backward);
         let optimiser = Span::new(Phase::ActorOptimiser);
         grads::clip_per_agent(&mut g, &self.nets.actors, self.nets.actors.agents(), self.hyper.actor_clip);
-        let lr = self.nets.actor_lr(self.hyper.lr_actor);
+        let lr = self.hyper.lr_actor;
         let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
         self.nets.actors = self.nets.actor_optim.step(lr, actors, g);
 

@@ -351,7 +351,7 @@ mod tests {
         let cfg = EnvConfig { episode_len: steps, ..EnvConfig::default() };
         names
             .into_iter()
-            .zip([LoadedPolicy::Random, LoadedPolicy::Heuristic])
+            .zip([LoadedPolicy::Random, LoadedPolicy::Planner])
             .map(|(n, p)| (n.to_string(), evaluate(&cfg, &p, ActMode::Greedy, episodes, 0, true).unwrap()))
             .collect()
     }
@@ -367,26 +367,26 @@ mod tests {
 
     #[test]
     fn box_plots_are_written_as_png_and_svg() {
-        let reports = random_and_planner(["random", "heuristic"], 100, 4);
+        let reports = random_and_planner(["random", "planner"], 100, 4);
         let d = tmp("boxes");
         let paths = box_plots(&d.join("fig11"), &reports).unwrap();
         assert_figures(&paths);
-        assert!(std::fs::read_to_string(&paths[1]).unwrap().contains("heuristic"));
+        assert!(std::fs::read_to_string(&paths[1]).unwrap().contains("planner"));
         assert!(box_plots(&d.join("none"), &[]).is_err());
         std::fs::remove_dir_all(d).ok();
     }
 
     #[test]
     fn long_policy_names_become_numbers_with_a_key() {
-        assert_eq!(axis_labels(&["random", "heuristic"], 200.0), (vec!["random".into(), "heuristic".into()], false));
-        let long = ["maac k5 n3 team0.5 crash30@1500+1000 shared H1", "heuristic"];
+        assert_eq!(axis_labels(&["random", "planner"], 200.0), (vec!["random".into(), "planner".into()], false));
+        let long = ["maac k5 n3 team0.5 penalty30@1500+1000 shared H1", "planner"];
         assert_eq!(axis_labels(&long, 200.0), (vec!["1".into(), "2".into()], true));
         let reports = random_and_planner(long, 50, 2);
         let d = tmp("boxes-keyed");
         let paths = box_plots(&d.join("fig11"), &reports).unwrap();
         assert_figures(&paths);
         let svg = std::fs::read_to_string(&paths[1]).unwrap();
-        assert!(svg.contains("1: maac k5 n3") && svg.contains("2: heuristic"), "the key names both");
+        assert!(svg.contains("1: maac k5 n3") && svg.contains("2: planner"), "the key names both");
         std::fs::remove_dir_all(d).ok();
     }
 

@@ -46,7 +46,7 @@ fn fig9_at_a_toy_budget_writes_its_figures_and_resumes() {
     };
     let first = run(Experiment::Fig9, &opts).unwrap();
     let labels: Vec<&str> = first.table.iter().map(|r| r.label.as_str()).collect();
-    assert_eq!(labels, ["ddpg", "maddpg", "maac", "fmaac", "mappo", "random", "heuristic"]);
+    assert_eq!(labels, ["ddpg", "maddpg", "maac", "fmaac", "mappo", "random", "planner"]);
     assert!(first.table[..5].iter().all(|r| r.runs == 2 && r.episodes == 2));
     for name in ["rewards.png", "rewards.svg", "boxplots.png", "boxplots.svg", "table.md", "compare.json"] {
         let len = std::fs::metadata(out.join(name)).map(|m| m.len()).unwrap_or(0);

@@ -4,9 +4,9 @@
 //! two training seeds each.
 //!
 //! The small scene: 2 UAVs, a 4 x 4 map without buildings, 200-step
-//! episodes; the default protocol (`--preset five-uav-pairdrive`: a
+//! episodes; the default protocol (`configs/default.toml`: a
 //! decision every 5 physics steps, 3-step targets, shared parameters, the
-//! learned temperature, the big-cargo bonus; its collision charge starts
+//! learned temperature, the big-cargo bonus; its collision penalty starts
 //! after these runs end) for 1 000 episodes: 1 596 updates of batch 128
 //! for F-MAAC and MAAC, 640 PPO gradient steps for MAPPO, 1-8 s each in a
 //! release build. The policies are scored under the paper's rules
@@ -16,8 +16,9 @@
 //! is one number on a given machine; it differs across machines (burn picks
 //! AVX2 or AVX-512 kernels at run time), so the test asserts the margins,
 //! not the figures. The command line, and its evaluation:
-//! `trainer train --algo A --agents 2 --map-size 4 --buildings 0
-//! --episode-len 200 --episodes 1000 --seed S`, then `trainer eval --policy
+//! `trainer train --algo A --set env.num_agents=2 --set env.map_size=4
+//! --set env.num_buildings=0 --set env.episode_len=200 --episodes 1000
+//! --seed S`, then `trainer eval --policy
 //! runs/A-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
 //! --steps 200 --episodes 40 --seed 10000`; `--policy constant:down` and
 //! the other actions give the constant rows. On a 2-core AMD EPYC with
@@ -28,7 +29,7 @@
 //! (201.0), 217.1 (206.7), 241.5 (201.4); random play -1.87 (-0.84), the
 //! best constant action (Down) 3.87 (1.64). With 500 episodes two of five
 //! MAAC seeds fell to or below Down's median. The paper's protocol on the
-//! same scene (`--preset paper`, 1 000 episodes, 7 996 updates, 46 s)
+//! same scene (`--config paper`, 1 000 episodes, 7 996 updates, 46 s)
 //! learned much less there: F-MAAC seed 1 -5.13, below random play; MAAC
 //! seed 2 1.09; MAPPO seed 1 a median of 0.21.
 
@@ -42,7 +43,7 @@ use fmaac_trainer::train::{Algo, RunOptions, TrainConfig, train};
 
 /// The small scene under the default protocol, 1 000 episodes.
 fn small(algo: Algo, seed: u64) -> TrainConfig {
-    let mut cfg = TrainConfig::five_uav_pairdrive(algo);
+    let mut cfg = TrainConfig::default_protocol(algo);
     cfg.env = EnvConfig {
         num_agents: 2,
         map_size: 4,

@@ -117,7 +117,7 @@ fn a_decision_period_is_recorded_and_evaluation_honours_it() {
 fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     let (d, _) = small_run("kept", |c| {
         (c.episodes, c.keep_checkpoints_every) = (6, 4);
-        // The price starts with the last batch (episodes 5 and 6).
+        // The penalty starts with the last batch (episodes 5 and 6).
         (c.collision_penalty, c.collision_penalty_from) = (30.0, 4);
     });
     let mut kept: Vec<_> = std::fs::read_dir(d.join("checkpoints"))
@@ -143,7 +143,7 @@ fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     assert_eq!(r.episodes_trained, 4);
     assert_eq!(Some(r.reward_std), records[3].reward_std, "episode 4's normaliser");
     assert_ne!(records[3].reward_std, records[5].reward_std, "not the last episode's");
-    assert_eq!(r.collision_penalty, 0.0, "no charge yet at episode 4");
+    assert_eq!(r.collision_penalty, 0.0, "no penalty yet at episode 4");
     let latest = fmaac_trainer::diagnose::DiagnoseOptions { checkpoint: None, ..opts };
     let r = fmaac_trainer::diagnose::diagnose(&d, &latest, &Device::flex()).unwrap();
     assert_eq!((r.episodes_trained, r.collision_penalty), (6, 30.0));

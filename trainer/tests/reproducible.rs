@@ -20,7 +20,7 @@ use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
 /// n-step targets, shared parameters, learned temperature, collision
 /// penalty, big-cargo bonus) switched on from the first episodes.
 fn small(algo: Algo, seed: u64) -> TrainConfig {
-    let mut c = TrainConfig::five_uav_pairdrive(algo);
+    let mut c = TrainConfig::default_protocol(algo);
     c.env = EnvConfig {
         num_agents: 2,
         map_size: 4,
@@ -148,24 +148,51 @@ fn maddpg_trains_the_same_run_from_the_same_seed() {
 }
 
 /// A `trainer` process, run as a user would, and this process train the
-/// same run from the config the process wrote.
+/// same run from the config the process wrote; and a second process, given
+/// the run's `config.toml` as its config, trains it again.
 #[test]
-fn a_trainer_process_writes_the_same_run() {
+fn a_trainer_process_writes_the_same_run_and_its_config_file_trains_it_again() {
     let d = dir("process");
-    let flags = "train --algo fmaac --seed 5 --agents 2 --map-size 4 --buildings 1 --episode-len 60 --episodes 16 \
-                 --envs 2 --batch 32 --steps-per-update 4 --buffer 10000 --checkpoint-every 4 \
-                 --keep-checkpoints-every 0 --collision-penalty-from 2 --collision-penalty-ramp 4 --hidden 32 \
-                 --heads 2 --final-eval 0 --final-select off --quiet --out";
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_trainer"))
-        .args(flags.split_whitespace())
-        .arg(&d)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let sets = "env.num_agents=2 env.map_size=4 env.num_buildings=1 env.episode_len=60 batch=32 steps_per_update=4 \
+                buffer=10000 checkpoint_every=4 keep_checkpoints_every=0 collision_penalty_from=2 \
+                collision_penalty_ramp=4 fmaac.hidden=32 fmaac.heads=2";
+    let mut args: Vec<String> = "train --algo fmaac --seed 5 --episodes 16 --envs 2 --final-eval 0 --quiet --out"
+        .split_whitespace()
+        .map(String::from)
+        .collect();
+    args.push(d.display().to_string());
+    for kv in sets.split_whitespace() {
+        args.extend(["--set".to_string(), kv.to_string()]);
+    }
+    let trainer = |args: &[String]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_trainer")).args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    trainer(&args);
     let cfg: TrainConfig = serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap();
-    assert_eq!((cfg.env.num_agents, cfg.episodes, cfg.seed), (2, 16, 5));
-    if let Some(d) = first_difference(&run(&cfg, "inside"), &outcome(&d)) {
-        panic!("this process trained another run than the trainer's: {d}");
+    assert_eq!((cfg.env.num_agents, cfg.episodes, cfg.seed, cfg.envs), (2, 16, 5, 2));
+    let first = outcome(&d);
+    if let Some(diff) = first_difference(&run(&cfg, "inside"), &first) {
+        panic!("this process trained another run than the trainer's: {diff}");
+    }
+    let again = dir("process-again");
+    let toml = d.join("config.toml");
+    trainer(
+        &[
+            "train",
+            "--config",
+            toml.to_str().unwrap(),
+            "--final-eval",
+            "0",
+            "--quiet",
+            "--out",
+            again.to_str().unwrap(),
+        ]
+        .map(String::from),
+    );
+    if let Some(diff) = first_difference(&first, &outcome(&again)) {
+        panic!("the run's config.toml trained another run: {diff}");
     }
     std::fs::remove_dir_all(&d).ok();
+    std::fs::remove_dir_all(&again).ok();
 }

@@ -162,41 +162,28 @@ fn damaged_foreign_or_missing_state_is_a_clear_error() {
 }
 
 /// `trainer train` flags for a run small enough for a debug build (2
-/// UAVs, 40-step episodes, small networks) in `out`.
-fn tiny_cli(out: &Path, episodes: u64) -> Vec<String> {
-    let mut a: Vec<String> = [
-        "train",
-        "--preset",
-        "paper",
-        "--algo",
-        "fmaac",
-        "--agents",
-        "2",
-        "--map-size",
-        "4",
-        "--buildings",
-        "1",
-        "--episode-len",
-        "40",
-        "--envs",
-        "1",
-        "--batch",
-        "32",
-        "--steps-per-update",
-        "20",
-        "--buffer",
-        "10000",
-        "--hidden",
-        "16",
-        "--heads",
-        "2",
-        "--quiet",
-        "--out",
+/// UAVs, 40-step episodes, small networks) in `out`, with `sets` (config
+/// keys) over it.
+fn tiny_cli(out: &Path, episodes: u64, sets: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> =
+        ["train", "--config", "paper", "--algo", "fmaac", "--envs", "1", "--quiet"].map(String::from).to_vec();
+    for kv in [
+        "env.num_agents=2",
+        "env.map_size=4",
+        "env.num_buildings=1",
+        "env.episode_len=40",
+        "batch=32",
+        "steps_per_update=20",
+        "buffer=10000",
+        "fmaac.hidden=16",
+        "fmaac.heads=2",
     ]
-    .map(String::from)
-    .to_vec();
-    a.push(out.display().to_string());
-    a.extend(["--episodes".to_string(), episodes.to_string()]);
+    .iter()
+    .chain(sets)
+    {
+        a.extend(["--set".to_string(), kv.to_string()]);
+    }
+    a.extend(["--out".to_string(), out.display().to_string(), "--episodes".to_string(), episodes.to_string()]);
     a
 }
 
@@ -204,12 +191,17 @@ fn tiny_cli(out: &Path, episodes: u64) -> Vec<String> {
 fn a_run_killed_at_any_moment_resumes() {
     let d = dir("kill");
     let bin = env!("CARGO_BIN_EXE_trainer");
+    // A resumed run takes only its folder and a budget: its config is its own.
     let args = |resume: bool, episodes: u64| {
-        let mut a = tiny_cli(&d, episodes);
-        a.extend(["--checkpoint-every", "1", "--final-eval", "2"].map(String::from));
-        if resume {
-            a.push("--resume".into());
-        }
+        let mut a = if resume {
+            let run = ["train", "--resume", "--quiet", "--out", d.to_str().unwrap(), "--episodes"];
+            let mut a: Vec<String> = run.map(String::from).to_vec();
+            a.push(episodes.to_string());
+            a
+        } else {
+            tiny_cli(&d, episodes, &["checkpoint_every=1"])
+        };
+        a.extend(["--final-eval", "2"].map(String::from));
         a
     };
     let ckpt = d.join("checkpoint.safetensors");
@@ -245,7 +237,7 @@ fn a_run_killed_at_any_moment_resumes() {
     // The finished run is evaluated beside the planner and random play,
     // and the result is stored in its policy file.
     let text = String::from_utf8_lossy(&out.stdout);
-    for label in ["heuristic", "random", "kill", "watch it in the playground"] {
+    for label in ["planner", "random", "kill", "watch it in the playground"] {
         assert!(text.contains(label), "{label} missing from:\n{text}");
     }
     let policy = fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
@@ -266,12 +258,12 @@ fn a_finished_run_tests_the_checkpoint_chosen_on_validation_episodes() {
     use fmaac_trainer::train::select::{SELECTED, SELECTION_TABLE};
     let bin = env!("CARGO_BIN_EXE_trainer");
     let d = dir("final-select");
-    let mut args = tiny_cli(&d, 4);
-    args.extend(["--keep-checkpoints-every", "2", "--final-eval", "2", "--final-select", "30"].map(String::from));
+    let mut args = tiny_cli(&d, 4, &["keep_checkpoints_every=2"]);
+    args.extend(["--final-eval", "2", "--final-select", "30"].map(String::from));
     let out = Command::new(bin).args(&args).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
-    for label in ["rule: highest Score with at most 30 collisions", "chosen", "heuristic", SELECTED] {
+    for label in ["rule: highest Score with at most 30 collisions", "chosen", "planner", SELECTED] {
         assert!(text.contains(label), "{label} missing from:\n{text}");
     }
     let chosen = fmaac_trainer::io::read_policy(&d.join(SELECTED)).unwrap();
@@ -283,15 +275,15 @@ fn a_finished_run_tests_the_checkpoint_chosen_on_validation_episodes() {
     std::fs::remove_dir_all(&d).ok();
 
     let d = dir("final-select-off");
-    let mut args = tiny_cli(&d, 2);
-    args.extend(["--keep-checkpoints-every", "1", "--final-eval", "1", "--final-select", "off"].map(String::from));
+    let mut args = tiny_cli(&d, 2, &["keep_checkpoints_every=1"]);
+    args.extend(["--final-eval", "1", "--final-select", "off"].map(String::from));
     let out = Command::new(bin).args(&args).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!d.join(SELECTED).exists());
     assert!(fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap().meta.eval.is_some());
     std::fs::remove_dir_all(&d).ok();
 
-    let mut args = tiny_cli(&dir("final-select-bad"), 1);
+    let mut args = tiny_cli(&dir("final-select-bad"), 1, &[]);
     args.extend(["--final-select", "many"].map(String::from));
     let out = Command::new(bin).args(&args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

@@ -161,8 +161,9 @@ impl Playground {
         self.try_configure(config_json).map_err(js_error)
     }
 
-    /// Chooses the policy: `heuristic`, `random`, or `file` (the last file
-    /// given to `load_policy`).
+    /// Chooses the policy: `planner` (the scripted planner; `heuristic`,
+    /// its older name, too), `random`, or `file` (the last file given to
+    /// `load_policy`).
     pub fn set_policy(&mut self, name: &str) -> Result<(), JsError> {
         self.try_set_policy(name).map_err(js_error)
     }
@@ -317,7 +318,7 @@ impl Playground {
         self.try_set_decision_period(k).map_err(js_error)
     }
 
-    /// The policy's name: heuristic, random or file.
+    /// The policy's name: planner, random or file.
     pub fn policy_name(&self) -> String {
         self.driver_name.clone()
     }
@@ -445,7 +446,7 @@ impl Playground {
         let n = base.num_agents;
         let mut pg = Playground {
             driver: Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))),
-            driver_name: "heuristic".into(),
+            driver_name: "planner".into(),
             base,
             env,
             file: None,
@@ -547,9 +548,10 @@ impl Playground {
 
     /// Swaps in a new environment and driver, or, on error, nothing.
     fn rebuild(&mut self, base: EnvConfig, driver: String) -> Result<(), PlaygroundError> {
+        let driver = if driver == "heuristic" { "planner".to_string() } else { driver };
         let (cfg, d, period) = match driver.as_str() {
             "random" => (base.clone(), Driver::Random(RandomPolicy), 1),
-            "heuristic" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))), 1),
+            "planner" => (base.clone(), Driver::Heuristic(HeuristicPolicy::new(Scale::for_config(&base))), 1),
             "file" => {
                 let file = self.file.as_ref().ok_or_else(|| refuse("no policy file loaded"))?;
                 let cfg = file.adapt_env(base.clone());
@@ -557,7 +559,7 @@ impl Playground {
                 file.check_env(&cfg).map_err(refuse)?;
                 (cfg, Driver::Neural(NeuralPolicy::new(file.actors.clone())), file.meta.decision_period)
             }
-            other => return Err(refuse(format!("unknown policy {other:?}: use heuristic, random or file"))),
+            other => return Err(refuse(format!("unknown policy {other:?}: use planner, random or file"))),
         };
         let env = Env::new(cfg).map_err(refuse)?;
         let n = base.num_agents;

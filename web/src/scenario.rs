@@ -41,7 +41,7 @@ fn play_every(
 /// pins for both builds.
 pub fn all() -> Result<serde_json::Value, String> {
     Ok(serde_json::json!({
-        "heuristic_1000": heuristic_1000()?,
+        "planner_1000": planner_1000()?,
         "neural_1000": neural_1000()?,
         "neural_held_1000": neural_held_1000()?,
         "planner_observation_200": planner_observation_200()?,
@@ -49,7 +49,7 @@ pub fn all() -> Result<serde_json::Value, String> {
 }
 
 /// 1000 steps of the scripted planner on the default config, seed 7.
-pub fn heuristic_1000() -> Result<Vec<u64>, String> {
+pub fn planner_1000() -> Result<Vec<u64>, String> {
     let cfg = EnvConfig { episode_len: 1000, ..EnvConfig::default() };
     play(cfg.clone(), &mut HeuristicPolicy::new(Scale::for_config(&cfg)), ActMode::Greedy, 7, 1000)
 }
@@ -79,7 +79,7 @@ pub const PAGE_WORLD: &str =
 /// view must show for `#seed=3&policy=planner` after 200 steps.
 pub fn planner_observation_200() -> Result<Vec<u64>, String> {
     let mut pg = crate::Playground::try_new(PAGE_WORLD, 3).map_err(|e| e.to_string())?;
-    pg.try_set_policy("heuristic").map_err(|e| e.to_string())?;
+    pg.try_set_policy("planner").map_err(|e| e.to_string())?;
     pg.step(200);
     Ok(pg.observation(1).iter().map(|v| v.to_bits() as u64).collect())
 }

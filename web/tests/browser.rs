@@ -54,7 +54,7 @@ fn a_files_decision_period_holds_its_actions() {
     }
     assert_eq!(changes_inside, 0, "actions held between decisions");
     assert!(changes_at >= 8, "sampled decisions change the actions: {changes_at} of 12");
-    pg.set_policy("heuristic").unwrap();
+    pg.set_policy("planner").unwrap();
     assert_eq!(pg.decision_period(), 1);
 }
 
@@ -68,7 +68,7 @@ fn bad_input_is_a_js_error_and_changes_nothing() {
     assert!(pg.load_policy(b"definitely not a policy").is_err());
     assert!(pg.configure(r#"{"map_size": 1}"#).is_err());
     assert!(pg.set_policy("file").is_err(), "no file loaded yet");
-    assert_eq!((pg.policy_name().as_str(), pg.stats().steps), ("heuristic", 5));
+    assert_eq!((pg.policy_name().as_str(), pg.stats().steps), ("planner", 5));
     let summary = pg.load_policy(scenario::GOLDEN_FUSION).unwrap();
     assert!(summary.contains("\"actors\":2"), "{summary}");
     assert_eq!(pg.policy_name(), "file");
@@ -95,6 +95,6 @@ fn an_actor_that_overflows_is_reported_and_its_uavs_hover() {
     let err = pg.policy_error().expect("the failure is reported");
     assert!(err.contains("actor 1"), "{err}");
     assert!(pg.actions().iter().all(|&a| a == 0), "every UAV hovers: {:?}", pg.actions());
-    pg.set_policy("heuristic").unwrap();
+    pg.set_policy("planner").unwrap();
     assert_eq!(pg.policy_error(), None, "a new policy starts clean");
 }

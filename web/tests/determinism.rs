@@ -21,7 +21,7 @@ fn native_fingerprints_match_the_pinned_ones() {
 
 #[test]
 fn the_scenario_actually_does_something() {
-    let h = scenario::heuristic_1000().unwrap();
+    let h = scenario::planner_1000().unwrap();
     assert!(f32::from_bits(h[0] as u32) >= 5.0, "the planner delivers in 1000 steps: {h:?}");
     assert!(f64::from_bits(h[4]) > 100.0, "UAVs move");
 }

@@ -21,9 +21,8 @@ const NAMES: &[&str] = &[
     "obs_scaling",
     "arena_margin",
     "motor_cutoff",
-    "lone_holder_waits",
+    // A removed lever: refused with its reason.
     "partner_call",
-    "assigned_targets",
     "pair_drives_cube",
     "speed",
 ];

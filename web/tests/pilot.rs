@@ -77,7 +77,7 @@ fn the_decision_period_can_be_overridden_and_restored() {
     pg.try_set_decision_period(1).unwrap();
     assert_eq!(pg.decision_period(), 1);
     // An override outlives a change of policy; 0 goes back to as trained.
-    pg.try_set_policy("heuristic").unwrap();
+    pg.try_set_policy("planner").unwrap();
     assert_eq!(pg.decision_period(), 1);
     pg.try_load_policy(&file).unwrap();
     assert_eq!(pg.decision_period(), 1);

@@ -82,15 +82,8 @@ mod tests {
 
     #[test]
     fn a_long_episode_stays_inside() {
-        for (scaling, call) in [(ObsScaling::Raw, false), (ObsScaling::Scaled, false), (ObsScaling::Scaled, true)] {
-            let cfg = EnvConfig {
-                obs_scaling: scaling,
-                num_agents: 4,
-                radar_slots: Some(5),
-                partner_call: call,
-                lone_holder_waits: call,
-                ..EnvConfig::default()
-            };
+        for scaling in [ObsScaling::Raw, ObsScaling::Scaled] {
+            let cfg = EnvConfig { obs_scaling: scaling, num_agents: 4, radar_slots: Some(5), ..EnvConfig::default() };
             let mut env = Env::new(cfg.clone()).unwrap();
             env.reset(3);
             let (low, high) = bounds(env.layout(), &Scale::for_config(&cfg));

@@ -101,12 +101,10 @@ impl Frame {
 }
 
 /// Writes the observations of every UAV into `out` (`layout.len()` floats
-/// each, UAV-major); `targets` is the driving rule when the config changes
-/// what the RADAR shows ([`Rule::shown`](crate::driving::Rule::shown)).
+/// each, UAV-major).
 pub fn observe_all(
     world: &crate::world::World,
     layout: &ObsLayout,
-    targets: Option<crate::driving::Rule>,
     scale: &Scale,
     out: &mut [Real],
     scratch: &mut Scratch,
@@ -116,6 +114,6 @@ pub fn observe_all(
     for (u, out) in out.chunks_exact_mut(layout.len()).enumerate() {
         raycast::write(world, u, &mut out[layout.raycast.range()]);
         ins::write(world, u, frame.positions[u], scale, &mut out[layout.ins.range()]);
-        radar::write(world, frame, layout.radar_slots, targets, u, scale, &mut out[layout.radar.range()], neighbours);
+        radar::write(world, frame, layout.radar_slots, u, scale, &mut out[layout.radar.range()], neighbours);
     }
 }

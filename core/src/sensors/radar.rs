@@ -4,7 +4,6 @@
 use alloc::vec::Vec;
 
 use super::{Scale, cargo_one_hot};
-use crate::driving::{self, Rule};
 use crate::math::{Real, Vec3, distance};
 use crate::params::RADAR_CARGO_RANGE;
 use crate::world::{CargoKind, World};
@@ -28,15 +27,11 @@ pub(super) fn point(p: Vec3, scale: &Scale) -> [Real; 3] {
 /// - nearest available big and small cargo positions (6) and distances (2),
 ///   zeros for a kind with none within 15 m (**deviation**: the original
 ///   compared the small distance against the big one);
-/// - holding: destination position (3) and distance (1), else zeros; with
-///   `targets` ([`Rule::shown`]: the partner call or the assignment) the
-///   driving target under that rule instead, where [`Rule::shows`] its role.
-#[allow(clippy::too_many_arguments)]
+/// - holding: destination position (3) and distance (1), else zeros.
 pub(super) fn write(
     world: &World,
     frame: &super::Frame,
     slots: usize,
-    targets: Option<Rule>,
     u: usize,
     scale: &Scale,
     out: &mut [Real],
@@ -85,10 +80,7 @@ pub(super) fn write(
     for found in [big, small] {
         put(out, &mut at, &[found.map_or(0.0, |(d, _)| d / scale.distance)]);
     }
-    let shown = match targets {
-        None => world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo)).map(|i| world.cargo[i].destination),
-        Some(rule) => driving::target(world, u, rule).filter(|&(role, _)| rule.shows(role)).map(|(_, p)| p),
-    };
+    let shown = world.uavs[u].holding.and_then(|h| world.cargo_index(h.cargo)).map(|i| world.cargo[i].destination);
     if let Some(p) = shown {
         put(out, &mut at, &point(p, scale));
         put(out, &mut at, &[distance(me, p) / scale.distance]);

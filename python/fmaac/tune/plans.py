@@ -1,4 +1,4 @@
-"""Which trials to run: the paper's experiments, or a sweep over flags."""
+"""Which trials to run: the paper's experiments, or a sweep over config keys."""
 
 from __future__ import annotations
 
@@ -52,23 +52,25 @@ def experiment_trials(
     trials = []
     for algo in EXPERIMENTS[experiment]:
         for seed in seeds:
-            args = ("--preset", "paper", "--algo", algo, "--seed", str(seed), "--episodes", str(n), "--envs", str(envs), "--episode-len", str(episode_len), *env_flags)
+            args = ("--config", "paper", "--algo", algo, "--seed", str(seed), "--episodes", str(n), "--envs", str(envs), "--set", f"env.episode_len={episode_len}", *env_flags)
             trials.append(Trial(f"{algo}-s{seed}", args, n, {"algo": algo, "seed": seed}))
     return trials
 
 
 def sweep_trials(spec: dict, rng_seed: int = 0) -> list[Trial]:
-    """Trials of a sweep over ``trainer train`` flags.
+    """Trials of a sweep over ``trainer train``'s config keys.
 
     ``spec`` (a JSON file's content)::
 
-        {"base": {"algo": "fmaac", "episodes": 2000, "agents": 2},
-         "grid": {"lr-actor": [0.001, 0.0005], "seed": [1, 2]},
-         "random": {"tau": {"loguniform": [0.001, 0.1]}, "heads": {"choice": [2, 4]}},
+        {"base": {"algo": "fmaac", "episodes": 2000, "env.num_agents": 2},
+         "grid": {"fmaac.lr_actor": [0.001, 0.0005], "seed": [1, 2]},
+         "random": {"fmaac.tau": {"loguniform": [0.001, 0.1]}, "fmaac.heads": {"choice": [2, 4]}},
          "samples": 3}
 
-    Keys are flag names without the dashes; ``true`` stands for a bare flag
-    (``"share": true``). Every point of ``grid`` is run with ``samples``
+    ``algo``, ``config``, ``seed``, ``episodes`` and ``envs`` are
+    ``trainer train``'s own options; every other key is a config key, passed
+    as ``--set KEY=VALUE`` (``trainer train --print-config`` lists them).
+    Every point of ``grid`` is run with ``samples``
     draws of ``random`` (uniform, loguniform, randint [low, high), choice),
     drawn from ``rng_seed``, so a sweep file always means the same trials.
     """
@@ -121,16 +123,18 @@ def _draw(key, dist, rng):
     raise ValueError(f"random {key!r}: unknown distribution {kind!r}")
 
 
+#: The keys of a sweep that are ``trainer train`` options, not config keys.
+OPTIONS = ("algo", "config", "seed", "episodes", "envs")
+
+
 def _flags(params: dict) -> list[str]:
     args = []
     for key, value in params.items():
-        flag = "--" + key.replace("_", "-")
-        if value is True:
-            args.append(flag)
-        elif value is False or value is None:
-            continue
+        if key in OPTIONS:
+            args += ["--" + key, str(value)]
         else:
-            args += [flag, str(value)]
+            text = str(value).lower() if isinstance(value, bool) else str(value)
+            args += ["--set", f"{key}={text}"]
     return args
 
 

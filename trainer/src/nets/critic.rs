@@ -19,7 +19,7 @@ use super::dissimilarity::dissimilarity_weights;
 const SLOPE: f64 = 0.01;
 
 /// Which encodings F-MAAC's dissimilarity layer compares.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Dissimilarity {
     /// No DV layer: MAAC.
@@ -30,14 +30,6 @@ pub enum Dissimilarity {
     /// The same weights from SE_j before its activation, which do point
     /// apart (the values fed to DV stay the activated SE_j).
     PreActivation,
-    /// The same weights from each SE_j minus the mean SE over the state's
-    /// agents. With shared parameters (one state encoder for every UAV)
-    /// the encodings share a large common part, and in the five-UAV runs
-    /// even the pre-activation cosines stopped pointing apart: the weights
-    /// fell to all zero (docs/results). Deviations from the agents' mean
-    /// sum to zero, so some always point apart (for two agents, exactly).
-    /// The values fed to DV stay the activated SE_j.
-    Centred,
 }
 
 /// The critic's sizes.
@@ -169,10 +161,6 @@ impl AttentionCritic {
             Dissimilarity::Off => None,
             Dissimilarity::Paper => Some(dissimilarity_weights(se.clone().swap_dims(0, 1))),
             Dissimilarity::PreActivation => Some(dissimilarity_weights(pre.swap_dims(0, 1))),
-            Dissimilarity::Centred => {
-                let mean = se.clone().mean_dim(0);
-                Some(dissimilarity_weights((se.clone() - mean).swap_dims(0, 1)))
-            }
         };
         if let (Some(w), Some(dv), Some(hidden_dv)) = (&dissimilarity, &self.dv, &self.hidden_dv) {
             hidden = hidden + hidden_dv.forward(dissimilarity_values(dv, w.clone(), se));
@@ -250,9 +238,7 @@ mod tests {
     fn q_of_an_agent_ignores_its_own_action_but_not_the_others() {
         let device = Device::flex();
         device.seed(8);
-        for dissimilarity in
-            [Dissimilarity::Off, Dissimilarity::Paper, Dissimilarity::PreActivation, Dissimilarity::Centred]
-        {
+        for dissimilarity in [Dissimilarity::Off, Dissimilarity::Paper, Dissimilarity::PreActivation] {
             let shape = CriticShape { agents: 3, obs_dim: 10, hidden: 16, heads: 4, dissimilarity, shared: false };
             let critic = AttentionCritic::init(shape, &device);
             let obs = Tensor::<3>::random([3, 5, 10], Distribution::Default, &device);
@@ -356,53 +342,5 @@ mod tests {
         };
         assert_eq!(fraction(Dissimilarity::Paper), 0.0);
         assert!(fraction(Dissimilarity::PreActivation) > 0.2);
-    }
-
-    /// Agents whose observations share most of their values (as the five
-    /// UAVs of one state do, read by one shared encoder): their encodings
-    /// point alike before the activation too, and only the centred variant
-    /// still weighs pairs apart.
-    #[test]
-    fn only_the_centred_variant_carries_dissimilarity_between_alike_agents() {
-        use crate::nets::dissimilarity::nonzero_fraction;
-        let device = Device::flex();
-        device.seed(4);
-        let common = Tensor::<3>::random([1, 16, 84], Distribution::Normal(0.0, 1.0), &device);
-        let own = Tensor::<3>::random([5, 16, 84], Distribution::Normal(0.0, 0.05), &device);
-        let obs = common + own;
-        let fraction = |mode| {
-            let shape =
-                CriticShape { agents: 5, obs_dim: 84, hidden: 128, heads: 4, dissimilarity: mode, shared: true };
-            let critic = AttentionCritic::init(shape, &device);
-            let out = critic.forward(obs.clone(), one_hot(16, &[0, 1, 2, 3, 4], &device));
-            nonzero_fraction(out.dissimilarity.unwrap())
-        };
-        assert_eq!(fraction(Dissimilarity::PreActivation), 0.0);
-        let centred = fraction(Dissimilarity::Centred);
-        assert!(centred > 0.3, "{centred}");
-    }
-
-    /// Two agents' deviations from their mean are opposite: each weighs
-    /// the other fully.
-    #[test]
-    fn two_centred_agents_weigh_each_other_one() {
-        let device = Device::flex();
-        device.seed(5);
-        let shape = CriticShape {
-            agents: 2,
-            obs_dim: 6,
-            hidden: 8,
-            heads: 2,
-            dissimilarity: Dissimilarity::Centred,
-            shared: true,
-        };
-        let critic = AttentionCritic::init(shape, &device);
-        let obs = Tensor::<3>::random([2, 3, 6], Distribution::Normal(0.0, 1.0), &device);
-        let w = critic.forward(obs, one_hot(3, &[0, 1], &device)).dissimilarity.unwrap();
-        let w = w.into_data().try_to_vec::<f32>().unwrap();
-        for (k, got) in w.iter().enumerate() {
-            let want = if k % 4 == 1 || k % 4 == 2 { 1.0 } else { 0.0 };
-            assert!((got - want).abs() < 1e-5, "element {k}: {got}");
-        }
     }
 }

@@ -6,8 +6,7 @@
 //! (and the authors' code) uses the leaky-ReLU outputs SE_i, whose cosines
 //! are almost never negative, so the weights are almost always zero and the
 //! layer passes no signal; the variant uses encodings that can point apart
-//! (before the activation, or centred over the batch). This function is
-//! the same for both.
+//! (before the activation). This function is the same for both.
 
 use burn::tensor::Tensor;
 

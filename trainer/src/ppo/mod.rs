@@ -231,23 +231,6 @@ impl Ppo {
         self.actor.to_core()?.pop().ok_or_else(|| anyhow!("the shared actor is missing"))
     }
 
-    /// Starts the shared actor from `actor` (e.g. a policy file's); Adam's
-    /// moments for it start at zero. On error nothing changes.
-    pub fn load_actor(&mut self, actor: &Actor) -> Result<()> {
-        let bank = ActorBank::from_core(std::slice::from_ref(actor), &self.device)?;
-        if bank.arch() != self.actor.arch() || bank.layout() != self.actor.layout() {
-            bail!(
-                "the given actor is {:?} over {} inputs; the run's is {:?} over {}",
-                bank.arch(),
-                bank.layout().len(),
-                self.actor.arch(),
-                self.actor.layout().len()
-            );
-        }
-        self.actor = bank;
-        Ok(())
-    }
-
     /// A snapshot of both networks, both optimisers and the normaliser.
     pub fn state(&self) -> Result<LearnerState> {
         let mut s = LearnerState::new(

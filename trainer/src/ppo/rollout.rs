@@ -110,7 +110,7 @@ impl OnPolicyRollouts {
         }
     }
 
-    /// Swaps in a new protocol (a scheduled collision charge).
+    /// Swaps in a new protocol (a scheduled collision penalty).
     pub fn set_protocol(&mut self, protocol: Protocol) {
         self.protocol = protocol;
     }

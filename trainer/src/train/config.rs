@@ -134,27 +134,6 @@ pub struct TrainConfig {
     pub hyper: Hyper,
     /// The environment (its `episode_len` is the training episode length).
     pub env: EnvConfig,
-    /// A policy file whose actors the run starts from instead of a fresh
-    /// initialisation (e.g. one `trainer imitate` wrote); the critic
-    /// always starts fresh.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub init_actors: Option<std::path::PathBuf>,
-    /// Planner-guided exploration: this many of the `envs` environments
-    /// are flown by the scripted planner instead of the actors (0: none,
-    /// the paper's protocol). See [`super::rollout`].
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub guide_envs: usize,
-    /// With `guide_envs`: guide only the batches of episodes that start
-    /// before this episode (none: the whole run).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub guide_episodes: Option<u64>,
-    /// Updates at the start of the run during which the actors keep the
-    /// parameters they started with, so a fresh critic first learns their
-    /// values (0: none). Meant for `init_actors`, where an untrained
-    /// critic steers good actors away within a few hundred updates (in our
-    /// runs the hold delayed that but did not prevent it).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub actor_warmup: u64,
     /// Physics steps per decision: the actors act every k steps and hold
     /// the action, and one transition sums the held steps' rewards (1: the
     /// paper's, a decision every 0.02 s step). `steps_per_update` then
@@ -171,19 +150,19 @@ pub struct TrainConfig {
     /// paper's individual rewards). Metrics still report the env's own.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub team_reward: f64,
-    /// A training-only charge per contact that begins, on top of the env's
+    /// The collision penalty: a training-only cost per contact that begins, on top of the env's
     /// -10 (0: the paper's rewards). Learned policies that rush cargo accept
-    /// a -10 contact for a +40 delivery; this prices crashes above it.
+    /// a -10 contact for a +40 delivery; the penalty makes a crash cost more than that.
     /// Metrics and evaluation still count the env's own rewards.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub collision_penalty: f64,
     /// The first episode (0-based) that pays `collision_penalty` (0: from
-    /// the start). Priced from the start, the charge stops the exploration
-    /// that finds the first deliveries (docs/results); priced later, it
+    /// the start). Paid from the start, the penalty stops the exploration
+    /// that finds the first deliveries (docs/results); paid later, it
     /// meets actors that already know what flying is for.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub collision_penalty_from: u64,
-    /// Episodes over which the charge grows linearly from 0 to
+    /// Episodes over which the penalty grows linearly from 0 to
     /// `collision_penalty`, from `collision_penalty_from` on (0: all at
     /// once), so the critic's targets do not jump.
     #[serde(default, skip_serializing_if = "is_zero")]
@@ -196,13 +175,6 @@ pub struct TrainConfig {
     /// planner's. Metrics and evaluation still count the env's own rewards.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub big_bonus: f64,
-    /// Small cargo per training episode, in place of `env.max_small`
-    /// (None: the env's). With fewer, each training episode ends in a
-    /// stretch where only big cargo waits, as a 3000-step evaluation does
-    /// once its 100 small cubes are gone, so pairs are worth learning.
-    /// Evaluation and the policy file keep `env`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub train_max_small: Option<u32>,
 }
 
 /// Environments of the on-policy learners by default.
@@ -252,10 +224,6 @@ impl TrainConfig {
             keep_checkpoints_every: 0,
             hyper: algo.hyper(),
             env,
-            init_actors: None,
-            guide_envs: 0,
-            guide_episodes: None,
-            actor_warmup: 0,
             decision_period: 1,
             n_step: 1,
             team_reward: 0.0,
@@ -263,91 +231,13 @@ impl TrainConfig {
             collision_penalty_from: 0,
             collision_penalty_ramp: 0,
             big_bonus: 0.0,
-            train_max_small: None,
         }
     }
 
-    /// The protocol that first learned the five-UAV scene from scratch
-    /// (docs/results, "Learning the five-UAV task"): the paper's networks
-    /// and rates with a decision every 5 steps, team reward mixing 0.5,
-    /// 3-step targets and, for MAAC and F-MAAC, shared parameters and a
-    /// learned temperature (target entropy 1 nat); 4 environments, batch
-    /// 128, an update cycle every 50 decisions, tau 0.01, 4500 episodes
-    /// (30-60 minutes on one core).
-    pub fn five_uav(algo: Algo) -> Self {
-        let mut c = Self {
-            episodes: 4500,
-            envs: 4,
-            steps_per_update: 50,
-            batch: 128,
-            buffer: 300_000,
-            decision_period: 5,
-            n_step: 3,
-            team_reward: 0.5,
-            ..Self::paper(algo)
-        };
-        match &mut c.hyper {
-            Hyper::Maac(h) => {
-                h.tau = 0.01;
-                h.shared = true;
-                h.target_entropy = Some(1.0);
-            }
-            Hyper::Ddpg(h) => h.tau = 0.01,
-            // GAE(lambda) in place of n-step targets; the replay settings
-            // do not apply.
-            Hyper::Ppo(_) => {
-                c.n_step = 1;
-                c.envs = ON_POLICY_ENVS;
-            }
-        }
-        c
-    }
-
-    /// The pairs protocol (docs/results, "Twice the price, ten thousand
-    /// episodes"; the default preset adds the pair lever to it,
-    /// [`Self::five_uav_pairdrive`]): [`Self::five_uav`] with a training-only
-    /// bonus of 20 to both holders of a big cube on pairing and on
-    /// delivery, a collision charge of 60 more per contact grown from
-    /// episode 3000 over 1500 episodes, and 10 000 episodes (about 65
-    /// minutes for MAAC with three runs on two cores). Its MAAC runs carry
-    /// big cargo in pairs at the planner's Score or above, with 25-49
-    /// collisions per 3000 steps against the planner's 18.
-    pub fn five_uav_pairs(algo: Algo) -> Self {
-        Self {
-            episodes: 10_000,
-            big_bonus: 20.0,
-            collision_penalty: 60.0,
-            collision_penalty_from: 3000,
-            collision_penalty_ramp: 1500,
-            ..Self::five_uav(algo)
-        }
-    }
-
-    /// The default protocol of `trainer train` (docs/results, "The pair
-    /// paid for its cube", "A checkpoint every 250 episodes" and "Team
-    /// reward off with F-MAAC too"): [`Self::five_uav_pairs`] with
-    /// [`EnvConfig::pair_drives_cube`], so a big cube's two holders are
-    /// paid for the cube's approach to its destination; without team reward
-    /// mixing (each UAV learns from its own reward, as in the paper: with
-    /// the pair paid for its cube the mixing no longer helped either
-    /// learner); and a checkpoint kept every 250 episodes for `trainer
-    /// train` to choose from on validation episodes when the run ends (the
-    /// kept files change nothing in training). The mean of the runs'
-    /// choices over 3 seeds meets the five-UAV task's three bars (big cargo
-    /// in pairs, at most 30 collisions per 3000 steps, the planner's Score)
-    /// with MAAC and with F-MAAC; a run is 25-70 minutes of one core, by
-    /// learner and host.
-    pub fn five_uav_pairdrive(algo: Algo) -> Self {
-        let mut c = Self::five_uav_pairs(algo);
-        c.env.pair_drives_cube = true;
-        c.team_reward = 0.0;
-        c.keep_checkpoints_every = 250;
-        c
-    }
-
-    /// The environment the rollouts play: `env`, with `train_max_small`.
-    pub fn rollout_env(&self) -> EnvConfig {
-        EnvConfig { max_small: self.train_max_small.unwrap_or(self.env.max_small), ..self.env.clone() }
+    /// The default protocol of `trainer train` for `algo`:
+    /// `configs/default.toml` (docs/results reports it).
+    pub fn default_protocol(algo: Algo) -> Self {
+        super::config_file::bundled("default", algo)
     }
 
     /// The learner's discount per decision.
@@ -360,20 +250,20 @@ impl TrainConfig {
     }
 
     /// How the rollouts turn steps into transitions once the collision
-    /// charge's schedule is complete.
+    /// penalty's schedule is complete.
     pub fn protocol(&self) -> super::rollout::Protocol {
         self.protocol_at(u64::MAX)
     }
 
     /// How the rollouts turn the steps of episode `episode` (0-based) into
-    /// transitions: the collision charge follows its schedule. A batch of
-    /// `envs` episodes played together pays the charge of its first.
+    /// transitions: the collision penalty follows its schedule. A batch of
+    /// `envs` episodes played together pays the penalty of its first.
     pub fn protocol_at(&self, episode: u64) -> super::rollout::Protocol {
         super::rollout::Protocol {
             decision_period: self.decision_period,
             n_step: self.n_step,
             team_reward: self.team_reward as f32,
-            collision_penalty: (self.collision_penalty * self.collision_price_share(episode)) as f32,
+            collision_penalty: (self.collision_penalty * self.collision_penalty_share(episode)) as f32,
             big_bonus: self.big_bonus as f32,
             gamma: self.gamma() as f32,
         }
@@ -381,22 +271,13 @@ impl TrainConfig {
 
     /// The share (0 to 1) of `collision_penalty` that episode `episode`
     /// pays.
-    fn collision_price_share(&self, episode: u64) -> f64 {
+    fn collision_penalty_share(&self, episode: u64) -> f64 {
         let Some(into) = episode.checked_sub(self.collision_penalty_from) else {
             return 0.0;
         };
         match self.collision_penalty_ramp {
             0 => 1.0,
             ramp => ((into + 1) as f64 / ramp as f64).min(1.0),
-        }
-    }
-
-    /// How many environments the planner flies in the batch of episodes
-    /// that starts at episode `first` (0-based).
-    pub fn guided_envs(&self, first: u64) -> usize {
-        match self.guide_episodes {
-            Some(until) if first >= until => 0,
-            _ => self.guide_envs,
         }
     }
 
@@ -418,29 +299,12 @@ impl TrainConfig {
         if self.envs > 1024 {
             bail!("envs must be at most 1024, got {}", self.envs);
         }
-        if self.guide_envs >= self.envs {
-            bail!(
-                "guide_envs must leave the actors at least one of the {} environments, got {}",
-                self.envs,
-                self.guide_envs
-            );
-        }
-        if self.guide_episodes.is_some() && self.guide_envs == 0 {
-            bail!("guide_episodes needs guide_envs (how many environments the planner flies)");
-        }
         if self.checkpoint_every == 0 {
             bail!("checkpoint_every must be at least 1");
         }
         let max_k = fmaac_core::policy_file::MAX_DECISION_PERIOD;
         if !(1..=max_k).contains(&self.decision_period) {
             bail!("decision_period must be between 1 and {max_k}, got {}", self.decision_period);
-        }
-        if self.decision_period > 1 && self.guide_envs > 0 {
-            bail!(
-                "guide_envs cannot be combined with decision_period {}: the planner must act every physics \
-                 step (held for {0} steps it delivers nothing), and its transitions would not be decisions",
-                self.decision_period
-            );
         }
         if !(1..=100).contains(&self.n_step) {
             bail!("n_step must be between 1 and 100, got {}", self.n_step);
@@ -454,15 +318,9 @@ impl TrainConfig {
         if !(0.0..=1000.0).contains(&self.big_bonus) {
             bail!("big_bonus must be between 0 and 1000, got {}", self.big_bonus);
         }
-        if self.collision_penalty == 0.0 && (self.collision_penalty_from > 0 || self.collision_penalty_ramp > 0) {
-            bail!(
-                "collision_penalty_from and collision_penalty_ramp (--collision-penalty-from, --collision-penalty-ramp) \
-                 schedule a collision charge, but collision_penalty (--collision-penalty) is 0"
-            );
-        }
         match (&self.hyper, self.algo) {
             (Hyper::Maac(h), Algo::Maac) if h.dissimilarity != crate::nets::critic::Dissimilarity::Off => {
-                bail!("MAAC has no dissimilarity layer; use --algo fmaac or --dissimilarity off")
+                bail!("MAAC has no dissimilarity layer; train --algo fmaac, or set maac.dissimilarity = \"off\"")
             }
             (Hyper::Maac(_) | Hyper::Ddpg(_), a) if a.is_on_policy() => {
                 bail!("{} needs PPO hyperparameters", a.name())
@@ -478,21 +336,28 @@ impl TrainConfig {
             ),
             _ => {}
         }
-        if self.algo.is_on_policy() {
-            for (field, set) in [
-                ("n_step", self.n_step > 1),
-                ("guide_envs", self.guide_envs > 0),
-                ("actor_warmup", self.actor_warmup > 0),
-            ] {
-                if set {
-                    bail!(
-                        "{field} is a replay learners' setting; {} learns on-policy (GAE, no planner data)",
-                        self.algo.name()
-                    );
-                }
-            }
+        if self.algo.is_on_policy() && self.n_step > 1 {
+            bail!("n_step is a replay learners' setting; {} learns on-policy (GAE: set gae_lambda)", self.algo.name());
         }
         Ok(())
+    }
+
+    /// A run's `config.json`, naming any setting this version no longer
+    /// has ([`super::config_file::REMOVED`]) rather than an unknown field.
+    pub fn from_json(text: &str) -> Result<Self> {
+        if let Ok(serde_json::Value::Object(fields)) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some((key, why)) =
+                super::config_file::REMOVED.iter().find(|(k, _)| *k != "hyper" && fields.contains_key(*k))
+        {
+            bail!("`{key}` is no longer a setting: {why}; commit 599e379 still trains this run");
+        }
+        if let Ok(serde_json::Value::Object(fields)) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some(serde_json::Value::Object(env)) = fields.get("env")
+            && let Some(reason) = fmaac_core::config::removed_field(env)
+        {
+            bail!("env.{reason}");
+        }
+        Ok(serde_json::from_str(text)?)
     }
 
     /// The config with the fields that may change on resume (the episode
@@ -519,19 +384,6 @@ mod tests {
         let mut c = TrainConfig::paper(Algo::Fmaac);
         c.batch = 0;
         assert!(c.validate().unwrap_err().to_string().contains("batch"));
-        let mut c = TrainConfig::paper(Algo::Fmaac);
-        c.guide_envs = 1;
-        assert!(c.validate().unwrap_err().to_string().contains("guide_envs"));
-        c.envs = 4;
-        c.validate().unwrap();
-        c.guide_episodes = Some(100);
-        assert_eq!((c.guided_envs(96), c.guided_envs(100)), (1, 0));
-        c.guide_envs = 0;
-        assert!(c.validate().unwrap_err().to_string().contains("guide_envs"));
-        // A config without the guide fields (an older run's) reads back
-        // unguided, and an unguided one writes none.
-        let json = serde_json::to_string(&TrainConfig::paper(Algo::Fmaac)).unwrap();
-        assert!(!json.contains("guide"));
         let mut c = TrainConfig::paper(Algo::Maac);
         c.hyper = Hyper::Maac(MaacHyper { heads: 3, ..MaacHyper::maac() });
         assert!(c.validate().unwrap_err().to_string().contains("heads"));
@@ -563,16 +415,11 @@ mod tests {
     fn the_on_policy_learners_refuse_replay_settings_and_foreign_hyperparameters() {
         for algo in [Algo::Mappo, Algo::Ippo] {
             TrainConfig::paper(algo).validate().unwrap();
-            let c = TrainConfig::five_uav(algo);
+            let c = super::super::config_file::bundled("default", algo);
             c.validate().unwrap();
-            assert_eq!((c.decision_period, c.n_step, c.team_reward, c.envs), (5, 1, 0.5, ON_POLICY_ENVS));
-            for (bad, field) in [
-                (TrainConfig { n_step: 3, ..c.clone() }, "n_step"),
-                (TrainConfig { guide_envs: 1, ..c.clone() }, "guide_envs"),
-                (TrainConfig { actor_warmup: 5, ..c.clone() }, "actor_warmup"),
-            ] {
-                assert!(bad.validate().unwrap_err().to_string().contains(field), "{}: {field}", algo.name());
-            }
+            assert_eq!((c.decision_period, c.n_step, c.envs), (5, 1, ON_POLICY_ENVS));
+            let bad = TrainConfig { n_step: 3, ..c.clone() };
+            assert!(bad.validate().unwrap_err().to_string().contains("n_step"), "{}", algo.name());
             let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
             assert_eq!(back, c, "PPO's settings read back as PPO's");
         }
@@ -587,79 +434,7 @@ mod tests {
     }
 
     #[test]
-    fn train_max_small_changes_the_rollouts_env_only() {
-        let c = TrainConfig { train_max_small: Some(10), ..TrainConfig::five_uav(Algo::Maac) };
-        assert_eq!((c.rollout_env().max_small, c.env.max_small), (10, 100));
-        assert_eq!(EnvConfig { max_small: 100, ..c.rollout_env() }, c.env);
-        let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
-        assert_eq!(back.train_max_small, Some(10));
-        let plain = TrainConfig::five_uav(Algo::Maac);
-        assert_eq!(plain.rollout_env(), plain.env);
-        assert!(!serde_json::to_string(&plain).unwrap().contains("train_max_small"), "off: left out of config.json");
-    }
-
-    #[test]
-    fn the_five_uav_preset_is_the_paper_with_its_levers() {
-        for algo in [Algo::Maac, Algo::Fmaac, Algo::Maddpg, Algo::Ddpg] {
-            let c = TrainConfig::five_uav(algo);
-            c.validate().unwrap();
-            assert_eq!((c.decision_period, c.n_step, c.team_reward), (5, 3, 0.5));
-            assert_eq!(c.env, TrainConfig::paper(algo).env, "the paper's scene");
-        }
-        let Hyper::Maac(h) = TrainConfig::five_uav(Algo::Fmaac).hyper else {
-            panic!("F-MAAC has MAAC's hyperparameters")
-        };
-        assert!(h.shared && h.target_entropy == Some(1.0) && h.tau == 0.01);
-        assert_eq!(MaacHyper { shared: false, target_entropy: None, tau: 0.001, ..h }, MaacHyper::fmaac());
-    }
-
-    /// The pairs preset is `five-uav` with exactly the five settings of the
-    /// documented runs (`--big-bonus 20 --collision-penalty 60
-    /// --collision-penalty-from 3000 --collision-penalty-ramp 1500
-    /// --episodes 10000`), and a valid config for every learner.
-    #[test]
-    fn the_pairs_preset_is_five_uav_with_the_bonus_and_the_late_price() {
-        for algo in [Algo::Maac, Algo::Fmaac, Algo::Mappo, Algo::Ddpg] {
-            let c = TrainConfig::five_uav_pairs(algo);
-            c.validate().unwrap();
-            let flags = TrainConfig {
-                episodes: 10_000,
-                big_bonus: 20.0,
-                collision_penalty: 60.0,
-                collision_penalty_from: 3000,
-                collision_penalty_ramp: 1500,
-                ..TrainConfig::five_uav(algo)
-            };
-            assert_eq!(c, flags, "{}", algo.name());
-            assert_eq!(c.protocol_at(2999).collision_penalty, 0.0);
-            assert_eq!(c.protocol_at(4500).collision_penalty, 60.0);
-        }
-    }
-
-    /// The default preset is the pairs preset with the pair lever, team
-    /// reward off and kept checkpoints, and nothing else: it trains as the
-    /// pairs preset with `--pair-drives-cube --team-reward 0` does.
-    #[test]
-    fn the_pairdrive_preset_is_the_pairs_preset_with_the_pair_lever() {
-        for algo in [Algo::Maac, Algo::Fmaac, Algo::Mappo, Algo::Ddpg] {
-            let c = TrainConfig::five_uav_pairdrive(algo);
-            c.validate().unwrap();
-            let pairs = TrainConfig::five_uav_pairs(algo);
-            assert!(c.env.pair_drives_cube && !pairs.env.pair_drives_cube);
-            assert_eq!((c.team_reward, pairs.team_reward), (0.0, 0.5));
-            assert_eq!((c.keep_checkpoints_every, pairs.keep_checkpoints_every), (250, 0));
-            let same = TrainConfig {
-                env: EnvConfig { pair_drives_cube: true, ..pairs.env.clone() },
-                team_reward: 0.0,
-                keep_checkpoints_every: 250,
-                ..pairs
-            };
-            assert_eq!(c, same);
-        }
-    }
-
-    #[test]
-    fn the_five_uav_levers_are_checked_and_recorded() {
+    fn the_levers_are_checked_and_recorded() {
         let mut c = TrainConfig {
             decision_period: 5,
             n_step: 3,
@@ -681,7 +456,6 @@ mod tests {
             (TrainConfig { collision_penalty: f64::NAN, ..c.clone() }, "collision_penalty"),
             (TrainConfig { big_bonus: -5.0, ..c.clone() }, "big_bonus"),
             (TrainConfig { big_bonus: f64::NAN, ..c.clone() }, "big_bonus"),
-            (TrainConfig { envs: 4, guide_envs: 1, ..c.clone() }, "guide_envs"),
         ] {
             assert!(bad.validate().unwrap_err().to_string().contains(field), "{field}");
         }
@@ -690,7 +464,7 @@ mod tests {
     }
 
     #[test]
-    fn the_collision_charge_starts_late_and_ramps() {
+    fn the_collision_penalty_starts_late_and_ramps() {
         let c = TrainConfig {
             collision_penalty: 20.0,
             collision_penalty_from: 100,
@@ -698,12 +472,12 @@ mod tests {
             ..TrainConfig::paper(Algo::Maac)
         };
         c.validate().unwrap();
-        let charge = |e| c.protocol_at(e).collision_penalty;
+        let penalty = |e| c.protocol_at(e).collision_penalty;
         assert_eq!(
-            [charge(0), charge(99), charge(100), charge(101), charge(103), charge(5000)],
+            [penalty(0), penalty(99), penalty(100), penalty(101), penalty(103), penalty(5000)],
             [0.0, 0.0, 5.0, 10.0, 20.0, 20.0]
         );
-        assert_eq!(c.protocol().collision_penalty, 20.0, "the completed schedule's charge");
+        assert_eq!(c.protocol().collision_penalty, 20.0, "the completed schedule's penalty");
         let at_once = TrainConfig { collision_penalty_ramp: 0, ..c.clone() };
         assert_eq!(
             (at_once.protocol_at(99).collision_penalty, at_once.protocol_at(100).collision_penalty),
@@ -712,7 +486,9 @@ mod tests {
         let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
         assert_eq!(back, c);
         assert_ne!(c.fingerprint(), at_once.fingerprint());
-        let unpriced = TrainConfig { collision_penalty: 0.0, ..c };
-        assert!(unpriced.validate().unwrap_err().to_string().contains("collision_penalty_from"));
+        // A schedule of no penalty is no penalty.
+        let unpenalised = TrainConfig { collision_penalty: 0.0, ..c };
+        unpenalised.validate().unwrap();
+        assert_eq!(unpenalised.protocol_at(5000).collision_penalty, 0.0);
     }
 }

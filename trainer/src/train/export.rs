@@ -16,7 +16,8 @@ use fmaac_core::PolicyFile;
 
 use super::checkpoint::Checkpoint;
 use super::config::TrainConfig;
-use super::run::{CHECKPOINT, CONFIG, new_learner, policy_file};
+use super::folder::{CHECKPOINT, CONFIG, policy_file};
+use super::off_policy::new_learner;
 
 /// The run folder's config and a checkpoint of it (`checkpoint`, or the
 /// latest when `None`), refused when the checkpoint belongs to another
@@ -25,8 +26,8 @@ pub fn open_checkpoint(dir: &Path, checkpoint: Option<&Path>) -> Result<(TrainCo
     let config_path = dir.join(CONFIG);
     let text = std::fs::read_to_string(&config_path)
         .with_context(|| format!("{} is not a run folder: cannot read {}", dir.display(), config_path.display()))?;
-    let cfg: TrainConfig =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", config_path.display()))?;
+    let cfg = TrainConfig::from_json(&text)
+        .with_context(|| format!("{} is not a valid run config", config_path.display()))?;
     cfg.validate()?;
     let latest = dir.join(CHECKPOINT);
     let path = checkpoint.unwrap_or(&latest);

@@ -9,7 +9,8 @@ use anyhow::{Result, bail};
 use burn::tensor::Device;
 
 use super::config::TrainConfig;
-use super::run::{RunOptions, RunSummary, train};
+use super::folder::{RunOptions, RunSummary};
+use super::train;
 
 /// Whether a job starts its folder or continues it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,8 +42,8 @@ pub struct Job {
 fn auto_resume(dir: &Path, cfg: &TrainConfig) -> Result<bool> {
     let config = dir.join("config.json");
     let Ok(text) = std::fs::read_to_string(&config) else { return Ok(false) };
-    let theirs: TrainConfig = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{} is not a valid run config: {e}", config.display()))?;
+    let theirs = TrainConfig::from_json(&text)
+        .map_err(|e| anyhow::anyhow!("{} is not a valid run config: {e:#}", config.display()))?;
     if theirs.fingerprint() != cfg.fingerprint() {
         bail!("{} holds a run with another config; choose another --out", dir.display());
     }

@@ -3,7 +3,7 @@
 //! `rollout_len` decisions; after each segment the learner makes one PPO
 //! update on it ([`crate::ppo::Ppo::update`]) and the rollouts take the new
 //! actor. Run folder, metrics, checkpoints and `--resume` are the replay
-//! learners' ([`super::run`]): checkpoints fall on episode boundaries,
+//! learners' ([`super::folder`]): checkpoints fall on episode boundaries,
 //! where every random stream restarts from the seed and the episode
 //! counter, so a resumed run continues exactly.
 
@@ -15,8 +15,8 @@ use fmaac_core::{EnvRng, ObsLayout};
 
 use super::checkpoint::{Checkpoint, Progress};
 use super::config::{Hyper, TrainConfig};
+use super::folder::{METRICS, RunOptions, RunSummary, Session, record, truncate_log};
 use super::rollout::{derive_seed, stream};
-use super::run::{METRICS, RunOptions, RunSummary, Session, record};
 use crate::learner::UpdateStats;
 use crate::ppo::Ppo;
 use crate::ppo::rollout::{OnPolicyRollouts, Segment};
@@ -37,11 +37,7 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
     if let Some(c) = &ckpt {
         ppo.restore(&c.learner).context("the checkpoint does not fit this run's networks")?;
         progress = c.progress.clone();
-        super::run::truncate_log(&dir.join(METRICS), progress.episodes)?;
-    } else if let Some(path) = &cfg.init_actors {
-        let file = crate::io::read_policy(path)?;
-        let first = file.actors.first().with_context(|| format!("{} holds no actor", path.display()))?;
-        ppo.load_actor(first).with_context(|| format!("cannot start this run from the actor of {}", path.display()))?;
+        truncate_log(&dir.join(METRICS), progress.episodes)?;
     }
     let mut session = Session::start(dir, &cfg, opts, &progress)?;
     let mut segment = Segment::default();
@@ -50,7 +46,7 @@ pub(super) fn run(dir: &Path, cfg: TrainConfig, ckpt: Option<Checkpoint>, opts: 
         let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
         let r = match &mut rollouts {
             Some(r) if r.len() == k => r,
-            _ => rollouts.insert(OnPolicyRollouts::new(&cfg.rollout_env(), k, ppo.export_actor()?, cfg.protocol())?),
+            _ => rollouts.insert(OnPolicyRollouts::new(&cfg.env, k, ppo.export_actor()?, cfg.protocol())?),
         };
         r.reset(cfg.seed, progress.episodes);
         r.set_protocol(cfg.protocol_at(progress.episodes));

@@ -9,19 +9,12 @@
 //! the held steps' rewards summed (and mixed with the team's mean, if
 //! asked); with n-step targets a transition sums n decisions' discounted
 //! rewards and bootstraps gamma^n later ([`Protocol`]).
-//!
-//! An environment can instead be *guided*: flown by the scripted planner
-//! (sampling its action probabilities) for the episode. Its transitions
-//! fill the buffer like any others; the off-policy critic and actors learn
-//! from them what delivering looks like, which the learners' own
-//! exploration almost never shows them early on.
 
 use std::collections::VecDeque;
 
 use anyhow::Result;
 use fmaac_core::nn::Actor;
-use fmaac_core::sensors::Scale;
-use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy};
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, NeuralPolicy, Policy};
 use rayon::prelude::*;
 
 use crate::replay::ReplayBuffer;
@@ -58,7 +51,7 @@ pub struct Protocol {
     pub n_step: usize,
     /// Team reward mixing w: each UAV is paid `(1 - w) r_i + w mean_j r_j`.
     pub team_reward: f32,
-    /// A training-only charge per contact that begins, on top of the env's
+    /// The collision penalty: a training-only cost per contact that begins, on top of the env's
     /// own -10 (0: the paper's rewards).
     pub collision_penalty: f32,
     /// A training-only bonus to each of a big cube's two holders when they
@@ -77,7 +70,7 @@ impl Default for Protocol {
 
 impl Protocol {
     /// Adds the step `env` just took to each UAV's running reward: the
-    /// env's reward, less the extra collision charge for each contact the
+    /// env's reward, less the collision penalty for each contact the
     /// UAV began, plus the big-cargo bonus for each pairing and delivery it
     /// took part in. Rollouts and `diagnose` both pay through here.
     pub fn pay(&self, env: &Env, sum: &mut [f32]) {
@@ -154,9 +147,6 @@ struct Slot {
     env: Env,
     rng: EnvRng,
     policy: NeuralPolicy,
-    planner: HeuristicPolicy,
-    /// Whether the planner flies this episode.
-    guided: bool,
     probs: Vec<f32>,
     actions: Vec<Action>,
     /// Decisions not yet n steps old.
@@ -177,9 +167,8 @@ impl Slot {
         d.obs.clear();
         d.obs.extend_from_slice(self.env.observations());
         let layout = *self.env.layout();
-        let policy: &mut dyn Policy = if self.guided { &mut self.planner } else { &mut self.policy };
         crate::profile::time(crate::profile::Phase::ActorInference, || {
-            policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions)
+            self.policy.act(&d.obs, &layout, ActMode::Sample, &mut self.rng, &mut self.probs, &mut self.actions)
         })?;
         d.actions.clear();
         d.actions.extend(self.actions.iter().map(|&a| a as u8));
@@ -234,8 +223,6 @@ impl Rollouts {
                     env: Env::new(cfg.clone())?,
                     rng: EnvRng::new(0),
                     policy: NeuralPolicy::new(actors.clone()),
-                    planner: HeuristicPolicy::new(Scale::for_config(cfg)),
-                    guided: false,
                     probs: vec![0.0; n * Action::COUNT],
                     actions: vec![Action::Hover; n],
                     window: VecDeque::new(),
@@ -247,19 +234,17 @@ impl Rollouts {
         Ok(Self { slots, protocol })
     }
 
-    /// Starts episode `first + k` in environment k; the first `guided`
-    /// environments are flown by the planner this episode.
-    pub fn reset(&mut self, seed: u64, first: u64, guided: usize) {
+    /// Starts episode `first + k` in environment k.
+    pub fn reset(&mut self, seed: u64, first: u64) {
         for (k, s) in self.slots.iter_mut().enumerate() {
             let e = first + k as u64;
             s.env.reset(derive_seed(seed, stream::ENV, e));
             s.rng = EnvRng::new(derive_seed(seed, stream::ACT, e));
-            s.guided = k < guided;
             s.window.clear();
         }
     }
 
-    /// Swaps in a new protocol (a scheduled collision charge changes it
+    /// Swaps in a new protocol (a scheduled collision penalty changes it
     /// between batches of episodes).
     pub fn set_protocol(&mut self, protocol: Protocol) {
         self.protocol = protocol;
@@ -289,10 +274,9 @@ impl Rollouts {
         Ok((self.slots.iter().all(|s| s.env.is_done()), steps))
     }
 
-    /// The environments, for their episode metrics, each with whether
-    /// the planner flew its episode.
-    pub fn envs(&self) -> impl Iterator<Item = (&Env, bool)> {
-        self.slots.iter().map(|s| (&s.env, s.guided))
+    /// The environments, for their episode metrics.
+    pub fn envs(&self) -> impl Iterator<Item = &Env> {
+        self.slots.iter().map(|s| &s.env)
     }
 
     /// How many environments step together.
@@ -323,7 +307,7 @@ mod tests {
             .unwrap();
         let protocol = Protocol { decision_period: 5, n_step: 3, team_reward: 0.5, gamma: 0.9, ..Protocol::default() };
         let mut r = Rollouts::new(&cfg, 1, actors, protocol).unwrap();
-        r.reset(4, 0, 0);
+        r.reset(4, 0);
         let mut by_hand = r.slots[0].env.clone();
         let mut ready = Vec::new();
         let mut steps = Vec::new();
@@ -365,10 +349,10 @@ mod tests {
         }
     }
 
-    /// The extra charge lands on the UAV that began a contact, once per
+    /// The penalty lands on the UAV that began a contact, once per
     /// contact, and nothing changes without it.
     #[test]
-    fn the_collision_penalty_charges_each_contact_once() {
+    fn the_collision_penalty_is_paid_once_per_contact() {
         let cfg = EnvConfig { num_agents: 3, num_buildings: 0, max_small: 0, max_big: 0, ..EnvConfig::default() };
         let mut env = Env::new(cfg).unwrap();
         env.reset(0);

@@ -20,7 +20,7 @@ use fmaac_core::{ActMode, EnvConfig, PolicyFile};
 use serde::Serialize;
 
 use super::export::policy_of;
-use super::run::{CHECKPOINT, kept_checkpoints};
+use super::folder::{CHECKPOINT, kept_checkpoints};
 use crate::eval::{self, LoadedPolicy};
 
 /// The first validation seed: a million, far from the paper's 0-99 and
@@ -233,7 +233,7 @@ impl Selection {
 
     /// A note when the cap left out a checkpoint that scores more than the
     /// choice: how many collide over it, and the best of those. A run that
-    /// never got under the cap (one trained without a collision price, say)
+    /// never got under the cap (one trained without a collision penalty, say)
     /// ends with an early, untrained choice, and should not be read from
     /// that choice alone. None without a cap or when nothing better was
     /// left out.

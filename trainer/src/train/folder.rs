@@ -1,8 +1,6 @@
-//! The training loop of every learner, as the reference's main script:
-//! K environments step together; every `steps_per_update` decisions
-//! (summed over them; a decision is one physics step unless the run has a
-//! decision period), once the buffer holds a batch, the learner makes
-//! `updates_per_cycle` updates and the rollout actors are refreshed.
+//! A run folder: its files, the config it records, its metrics log, its
+//! progress bar, and the session that appends to them. Shared by the two
+//! training loops ([`super::off_policy`], [`super::on_policy`]).
 
 use std::collections::VecDeque;
 use std::fs;
@@ -12,17 +10,12 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use burn::tensor::Device;
-use fmaac_core::{EnvRng, ObsLayout, PolicyFile};
+use fmaac_core::PolicyFile;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::checkpoint::{Checkpoint, Progress};
-use super::config::{Hyper, TrainConfig};
-use super::rollout::{Rollouts, derive_seed, stream};
-use crate::ddpg::Ddpg;
-use crate::learner::{Learner, UpdateStats};
-use crate::maac::Maac;
-use crate::profile::{Phase, time};
-use crate::replay::{Batch, ReplayBuffer};
+use super::config::TrainConfig;
+use crate::learner::UpdateStats;
 
 /// One line of `metrics.jsonl`: a finished episode, and the mean of the
 /// updates made while it ran.
@@ -58,10 +51,6 @@ pub struct EpisodeRecord {
     pub dissimilarity_nonzero: Option<f64>,
     /// Training wall time of the run so far (s).
     pub wall_seconds: f64,
-    /// Whether the scripted planner flew this episode (planner-guided
-    /// exploration) rather than the actors.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub guided: bool,
     /// Mean entropy weight alpha of the episode's updates (MAAC, F-MAAC).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alpha: Option<f64>,
@@ -130,6 +119,8 @@ pub struct RunSummary {
 }
 
 pub(super) const CONFIG: &str = "config.json";
+/// The run's config as a config file, for `trainer train --config`.
+pub(super) const CONFIG_TOML: &str = "config.toml";
 pub(super) const METRICS: &str = "metrics.jsonl";
 pub(super) const CHECKPOINT: &str = "checkpoint.safetensors";
 pub(super) const POLICY: &str = "policy.safetensors";
@@ -180,13 +171,14 @@ pub(super) fn open(
         }
         fresh.validate()?;
         crate::io::write_atomic(&config_path, serde_json::to_string_pretty(&fresh)?.as_bytes())?;
+        crate::io::write_atomic(&dir.join(CONFIG_TOML), super::config_file::to_toml(&fresh)?.as_bytes())?;
         crate::io::write_atomic(&dir.join(METRICS), b"")?;
         return Ok((fresh, None));
     }
     let text = fs::read_to_string(&config_path)
         .with_context(|| format!("nothing to resume: cannot read {}", config_path.display()))?;
-    let mut cfg: TrainConfig =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a valid run config", config_path.display()))?;
+    let mut cfg = TrainConfig::from_json(&text)
+        .with_context(|| format!("{} is not a valid run config", config_path.display()))?;
     if let Some(e) = episodes {
         cfg.episodes = e;
     }
@@ -230,45 +222,6 @@ pub(super) fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
         n += 1;
     }
     (n > 0).then(|| s / n as f64)
-}
-
-/// Fresh networks of the run's learner, initialised from its seed.
-pub fn new_learner(cfg: &TrainConfig, device: &Device) -> Result<Box<dyn Learner>> {
-    let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
-    let (n, seed) = (cfg.env.num_agents, derive_seed(cfg.seed, 0, 0));
-    Ok(match &cfg.hyper {
-        Hyper::Maac(h) => Box::new(Maac::new(h.clone(), layout, n, seed, device)?),
-        Hyper::Ddpg(h) => {
-            let centralised = cfg.algo == super::Algo::Maddpg;
-            Box::new(Ddpg::new(h.clone(), centralised, layout, n, seed, device)?)
-        }
-        Hyper::Ppo(_) => bail!(
-            "{} learns on-policy, without a replay learner's critic of every action; this needs MAAC, F-MAAC, \
-             MADDPG or DDPG",
-            cfg.algo.name()
-        ),
-    })
-}
-
-/// Puts the actors of the policy file at `path` into a fresh learner. A
-/// file with fewer actors than the run has UAVs lends them round-robin,
-/// as `trainer eval` does (UAV i gets actor i mod k), so a policy trained
-/// with fewer UAVs can start a run with more.
-fn start_actors(cfg: &TrainConfig, learner: &mut dyn Learner, path: &Path) -> Result<()> {
-    let file = crate::io::read_policy(path)?;
-    let context = || format!("cannot start this run from the actors of {}", path.display());
-    if file.meta.obs_scaling != cfg.env.obs_scaling {
-        return Err(anyhow::anyhow!(
-            "they read {:?} observations, the run makes {:?} ones",
-            file.meta.obs_scaling,
-            cfg.env.obs_scaling
-        ))
-        .with_context(context);
-    }
-    // The run's actors: one per UAV, or one shared.
-    let (k, n) = (file.actors.len(), learner.export_actors()?.len());
-    let actors = if k > 0 && k < n { (0..n).map(|i| file.actors[i % k].clone()).collect() } else { file.actors };
-    learner.load_actors(&actors).with_context(context)
 }
 
 /// The policy file of `actors` after `episodes` episodes of the run.
@@ -320,7 +273,6 @@ pub(super) fn record(env: &fmaac_core::Env, episode: u64, progress: &Progress, s
         attention_entropy: mo(|s| s.attention_entropy),
         dissimilarity_nonzero: mo(|s| s.dissimilarity_nonzero),
         wall_seconds: progress.wall_seconds,
-        guided: false,
         alpha: mo(|s| s.alpha),
         q_mean: mo(|s| s.q_mean),
         target_mean: mo(|s| s.target_mean),
@@ -379,8 +331,8 @@ impl<'a> Session<'a> {
         progress.wall_seconds = self.base_wall + self.started.elapsed().as_secs_f64();
     }
 
-    /// Ends a batch of episodes: appends their records (unguided ones join
-    /// the recent mean), counts them, moves the bar and, when due,
+    /// Ends a batch of episodes: appends their records (which join the
+    /// recent mean), counts them, moves the bar and, when due,
     /// checkpoints `state` and rewrites the policy file with `actors`.
     pub fn end_batch(
         &mut self,
@@ -390,11 +342,9 @@ impl<'a> Session<'a> {
     ) -> Result<()> {
         let mut lines = String::new();
         for rec in records {
-            if !rec.guided {
-                self.recent.push_back(rec.mean_episode_reward);
-                if self.recent.len() > 20 {
-                    self.recent.pop_front();
-                }
+            self.recent.push_back(rec.mean_episode_reward);
+            if self.recent.len() > 20 {
+                self.recent.pop_front();
             }
             lines.push_str(&serde_json::to_string(rec)?);
             lines.push('\n');
@@ -451,96 +401,4 @@ impl<'a> Session<'a> {
             policy,
         })
     }
-}
-
-/// Trains (or resumes) the run in `dir` to its episode budget.
-///
-/// `fresh` is the config of a new run; with `opts.resume` the folder's own
-/// config is used instead, `episodes` (when given) raising or lowering its
-/// budget.
-///
-/// Runs with denormal floats flushed to zero ([`crate::fpenv`]).
-pub fn train(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions) -> Result<RunSummary> {
-    crate::fpenv::with_flushed_denormals(|| run(dir, fresh, episodes, opts))
-}
-
-fn run(dir: &Path, fresh: TrainConfig, episodes: Option<u64>, opts: &RunOptions) -> Result<RunSummary> {
-    fs::create_dir_all(dir).with_context(|| format!("cannot create run folder {}", dir.display()))?;
-    let (cfg, ckpt) = open(dir, fresh, opts.resume, episodes)?;
-    remove_stale_temp_files(dir);
-    if cfg.algo.is_on_policy() {
-        return super::on_policy::run(dir, cfg, ckpt, opts);
-    }
-    let n = cfg.env.num_agents;
-    let layout = ObsLayout::new(cfg.env.resolved_radar_slots());
-    let mut learner = new_learner(&cfg, &opts.device)?;
-    let mut progress = Progress::default();
-    if let Some(c) = &ckpt {
-        learner.restore(&c.learner).context("the checkpoint does not fit this run's networks")?;
-        progress = c.progress.clone();
-        truncate_log(&dir.join(METRICS), progress.episodes)?;
-    } else if let Some(path) = &cfg.init_actors {
-        start_actors(&cfg, learner.as_mut(), path)?;
-    }
-    let mut buffer = ReplayBuffer::new(n, layout.len(), cfg.buffer);
-    let mut rollouts = Rollouts::new(&cfg.rollout_env(), cfg.envs, learner.export_actors()?, cfg.protocol())?;
-    let mut session = Session::start(dir, &cfg, opts, &progress)?;
-    let mut batch = Batch::default();
-    while progress.episodes < cfg.episodes {
-        let k = (cfg.envs as u64).min(cfg.episodes - progress.episodes) as usize;
-        if rollouts.len() != k {
-            rollouts = Rollouts::new(&cfg.rollout_env(), k, learner.export_actors()?, cfg.protocol())?;
-        }
-        rollouts.reset(cfg.seed, progress.episodes, cfg.guided_envs(progress.episodes));
-        rollouts.set_protocol(cfg.protocol_at(progress.episodes));
-        let mut rng = EnvRng::new(derive_seed(cfg.seed, stream::LEARN, progress.episodes));
-        let mut stats: Vec<UpdateStats> = Vec::new();
-        loop {
-            let started = Instant::now();
-            let (done, steps) = time(Phase::Rollout, || rollouts.step(&mut buffer))?;
-            session.rollout_seconds += started.elapsed().as_secs_f64();
-            let before = progress.env_steps;
-            progress.env_steps += steps;
-            // A cycle every `steps_per_update` decisions over all
-            // environments, counted in physics steps.
-            let spu = cfg.steps_per_update as u64 * cfg.decision_period as u64;
-            if progress.env_steps / spu > before / spu && buffer.len() >= cfg.batch {
-                for _ in 0..cfg.updates_per_cycle {
-                    time(Phase::ReplaySample, || buffer.sample(cfg.batch, cfg.normalise_rewards, &mut rng, &mut batch));
-                    learner.hold_actors(progress.updates < cfg.actor_warmup);
-                    stats.push(time(Phase::Update, || learner.update(&batch, &mut rng)));
-                    progress.updates += 1;
-                }
-                time(Phase::ExportActors, || -> Result<()> {
-                    rollouts.set_actors(&learner.export_actors()?);
-                    Ok(())
-                })?;
-            }
-            if done {
-                break;
-            }
-        }
-        session.clock(&mut progress);
-        let (reward_mean, reward_std) = if buffer.is_empty() {
-            (None, None)
-        } else {
-            let s: Vec<(f64, f64)> = (0..n).map(|a| buffer.reward_stats(a)).collect();
-            (mean(s.iter().map(|x| x.0)), mean(s.iter().map(|x| x.1)))
-        };
-        let records: Vec<EpisodeRecord> = rollouts
-            .envs()
-            .enumerate()
-            .map(|(j, (env, guided))| EpisodeRecord {
-                guided,
-                reward_mean,
-                reward_std,
-                ..record(env, progress.episodes + j as u64 + 1, &progress, &stats)
-            })
-            .collect();
-        time(Phase::Checkpoint, || {
-            session.end_batch(&mut progress, &records, || Ok((learner.state()?, learner.export_actors()?)))
-        })?;
-    }
-    let done = ckpt.as_ref().is_some_and(|c| c.progress.episodes >= cfg.episodes);
-    session.finish(&progress, done, || learner.export_actors())
 }
