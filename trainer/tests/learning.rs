@@ -7,9 +7,9 @@
 //! episodes; the default protocol (`configs/default.toml`: a
 //! decision every 5 physics steps, 3-step targets, shared parameters, the
 //! learned temperature, the big-cargo bonus; its collision penalty starts
-//! after these runs end) for 1 000 episodes: 1 596 updates of batch 128
-//! for F-MAAC and MAAC, 640 PPO gradient steps for MAPPO, 1-8 s each in a
-//! release build. The policies are scored under the paper's rules
+//! after these runs end) for 1 500 episodes: 2 396 updates of batch 128
+//! for F-MAAC and MAAC, 940 PPO gradient steps for MAPPO, 5-40 s each in a
+//! debug build. The policies are scored under the paper's rules
 //! (`EnvConfig::paper_rules`), as `trainer eval` scores them.
 //!
 //! Runs are reproducible (`tests/reproducible.rs`), so each seed's figure
@@ -17,21 +17,30 @@
 //! AVX2 or AVX-512 kernels at run time), so the test asserts the margins,
 //! not the figures. The command line, and its evaluation:
 //! `trainer train --algo A --set env.num_agents=2 --set env.map_size=4
-//! --set env.num_buildings=0 --set env.episode_len=200 --episodes 1000
+//! --set env.num_buildings=0 --set env.episode_len=200 --episodes 1500
 //! --seed S`, then `trainer eval --policy
 //! runs/A-sS/policy.safetensors --agents 2 --map-size 4 --buildings 0
 //! --steps 200 --episodes 40 --seed 10000`; `--policy constant:down` and
-//! the other actions give the constant rows. On a 2-core AMD EPYC with
-//! AVX-512 (2026-12-25), greedy mean return (median) for seeds 1-5:
-//! F-MAAC 152.2 (45.0), 133.6 (29.9), 150.6 (106.3), 226.6 (193.8), 250.3
-//! (224.5); MAAC 276.7 (216.3), 232.4 (226.0), 312.4 (296.3), 206.1
-//! (155.9), 278.5 (236.3); MAPPO 285.9 (244.1), 131.0 (24.8), 240.2
-//! (201.0), 217.1 (206.7), 241.5 (201.4); random play -1.87 (-0.84), the
-//! best constant action (Down) 3.87 (1.64). With 500 episodes two of five
-//! MAAC seeds fell to or below Down's median. The paper's protocol on the
-//! same scene (`--config paper`, 1 000 episodes, 7 996 updates, 46 s)
-//! learned much less there: F-MAAC seed 1 -5.13, below random play; MAAC
-//! seed 2 1.09; MAPPO seed 1 a median of 0.21.
+//! the other actions give the constant rows. Random play scores -1.87
+//! (median -0.84), the best constant action (Down) 3.87 (1.64), on any
+//! host. Greedy mean return (median) for seeds 1-5:
+//!
+//! - 2-core AMD EPYC, AVX2 only (2026-12-25), 1 500 episodes: F-MAAC 228.9
+//!   (166.1), 240.9 (196.2), 314.4 (291.5), 300.0 (274.2), 174.1 (103.0);
+//!   MAPPO 309.5 (259.1), 331.4 (297.1), 341.8 (299.7), 278.0 (266.3),
+//!   335.5 (281.5); MAAC seeds 1-2 364.9 (342.1), 304.0 (304.7).
+//! - The same host at 1 000 episodes, the budget before: MAPPO seed 2 67.1
+//!   (-1.70), under random play's median, and F-MAAC seed 1 52.4 (4.46);
+//!   MAAC 166.5-321.9 (146.8-311.9).
+//! - 2-core AMD EPYC with AVX-512, 1 000 episodes: F-MAAC 133.6-250.3
+//!   (29.9-224.5), MAAC 206.1-312.4 (155.9-296.3), MAPPO 131.0-285.9
+//!   (24.8-244.1).
+//!
+//! With 500 episodes two of five MAAC seeds fell to or below Down's
+//! median (AVX-512). The paper's protocol on the same scene (`--config
+//! paper`, 1 000 episodes, 7 996 updates, 46 s) learned much less there:
+//! F-MAAC seed 1 -5.13, below random play; MAAC seed 2 1.09; MAPPO seed 1
+//! a median of 0.21.
 
 #![allow(clippy::unwrap_used)]
 
@@ -41,7 +50,7 @@ use fmaac_trainer::eval::{LoadedPolicy, evaluate};
 use fmaac_trainer::stats::Summary;
 use fmaac_trainer::train::{Algo, RunOptions, TrainConfig, train};
 
-/// The small scene under the default protocol, 1 000 episodes.
+/// The small scene under the default protocol, 1 500 episodes.
 fn small(algo: Algo, seed: u64) -> TrainConfig {
     let mut cfg = TrainConfig::default_protocol(algo);
     cfg.env = EnvConfig {
@@ -52,7 +61,7 @@ fn small(algo: Algo, seed: u64) -> TrainConfig {
         obs_scaling: ObsScaling::Scaled,
         ..cfg.env
     };
-    cfg.episodes = 1000;
+    cfg.episodes = 1500;
     cfg.checkpoint_every = 100;
     cfg.keep_checkpoints_every = 0;
     cfg.seed = seed;
