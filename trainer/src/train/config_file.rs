@@ -338,6 +338,27 @@ mod tests {
         }
     }
 
+    /// Every file in configs/ is bundled and resolves for every learner.
+    #[test]
+    fn every_config_in_the_folder_loads_for_every_learner() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok()?.strip_suffix(".toml").map(String::from))
+            .collect();
+        names.sort();
+        let mut bundled_names: Vec<String> = BUNDLED.iter().map(|(n, _)| n.to_string()).collect();
+        bundled_names.sort();
+        assert_eq!(names, bundled_names, "configs/ and BUNDLED name the same files");
+        for name in &names {
+            let path = dir.join(format!("{name}.toml"));
+            for algo in LEARNERS {
+                let from_file = resolve(Some(algo), path.to_str().unwrap(), &[]).unwrap();
+                assert_eq!(from_file, bundled(name, algo), "{name}: the file and the bundled text agree");
+            }
+        }
+    }
+
     /// A run's config.toml, read back as a config, is the same config, for
     /// every learner and whatever its settings.
     #[test]
