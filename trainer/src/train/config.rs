@@ -355,7 +355,7 @@ impl TrainConfig {
             && let Some(serde_json::Value::Object(env)) = fields.get("env")
             && let Some(reason) = fmaac_core::config::removed_field(env)
         {
-            bail!("env.{reason}");
+            bail!("its env config cannot be read: {reason}");
         }
         Ok(serde_json::from_str(text)?)
     }
@@ -409,6 +409,21 @@ mod tests {
         let back: TrainConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, TrainConfig::paper(Algo::Fmaac));
         assert!(serde_json::from_str::<TrainConfig>(&json.replace("\"batch\"", "\"batchh\"")).is_err());
+    }
+
+    /// An earlier run's config.json that uses a removed setting names it.
+    #[test]
+    fn a_run_config_with_a_removed_setting_names_it() {
+        let plain = serde_json::to_value(TrainConfig::paper(Algo::Maac)).unwrap();
+        assert_eq!(TrainConfig::from_json(&plain.to_string()).unwrap(), TrainConfig::paper(Algo::Maac));
+        let mut v = plain.clone();
+        v["guide_envs"] = 1.into();
+        let e = TrainConfig::from_json(&v.to_string()).unwrap_err().to_string();
+        assert!(e.contains("guide_envs") && e.contains("599e379"), "{e}");
+        let mut v = plain;
+        v["env"]["partner_call"] = true.into();
+        let e = TrainConfig::from_json(&v.to_string()).unwrap_err().to_string();
+        assert!(e.contains("partner_call") && e.contains("no longer a setting"), "{e}");
     }
 
     #[test]
