@@ -5,7 +5,7 @@
   NumPy arrays ``(E, N, D)`` written in place, Gymnasium's next-step autoreset.
 - :class:`Env` - one environment, arrays in and out.
 - :class:`Policy` - a policy file written by ``trainer`` (``Policy.load``),
-  :class:`HeuristicPolicy` (the scripted planner) and :class:`RandomPolicy`.
+  :class:`PlannerPolicy` (the scripted planner) and :class:`RandomPolicy`.
 
 Errors on bad input are :class:`ConfigError`, :class:`PolicyFileError` and
 :class:`SnapshotError` (all ``ValueError``), or ``ValueError`` for wrong
@@ -17,7 +17,7 @@ from fmaac._fmaac import (
     NUM_ACTIONS,
     ConfigError,
     Env,
-    HeuristicPolicy,
+    PlannerPolicy,
     Policy,
     PolicyFileError,
     RandomPolicy,
@@ -26,6 +26,9 @@ from fmaac._fmaac import (
 )
 from fmaac.pettingzoo_env import ParallelEnv, parallel_env
 from fmaac.vector import VecEnv
+
+#: The planner's name in earlier versions, kept so their code runs.
+HeuristicPolicy = PlannerPolicy
 
 #: The actions' names, by index.
 ACTIONS = ("hover", "forward", "backward", "right", "left", "up", "down")
@@ -37,8 +40,8 @@ __all__ = [
     "NUM_ACTIONS",
     "ConfigError",
     "Env",
-    "HeuristicPolicy",
     "ParallelEnv",
+    "PlannerPolicy",
     "Policy",
     "PolicyFileError",
     "RandomPolicy",

@@ -109,7 +109,7 @@ class Policy:
     @property
     def meta(self) -> dict[str, Any]: ...
 
-class HeuristicPolicy:
+class PlannerPolicy:
     """The scripted planner."""
 
     def __init__(self, config: Optional[dict[str, Any]] = None, seed: int = 0, **overrides: Any) -> None: ...

@@ -59,7 +59,7 @@ mod _fmaac {
     #[pymodule_export]
     use crate::env::Env;
     #[pymodule_export]
-    use crate::policy::{HeuristicPolicy, Policy, RandomPolicy};
+    use crate::policy::{PlannerPolicy, Policy, RandomPolicy};
     #[pymodule_export]
     use crate::vec_env::VecEnv;
     #[pymodule_export]

@@ -216,13 +216,13 @@ fn check_dim(layout: &ObsLayout, d: usize) -> PyResult<ObsLayout> {
 /// The scripted planner (the paper has none; ours delivers small and big
 /// cargo), for comparing a learned policy with it on the same episodes.
 #[pyclass(module = "fmaac._fmaac")]
-pub struct HeuristicPolicy {
+pub struct PlannerPolicy {
     planner: fmaac_core::HeuristicPolicy,
     rng: EnvRng,
 }
 
 #[pymethods]
-impl HeuristicPolicy {
+impl PlannerPolicy {
     /// The planner for observations of `config` (only its scaling and map
     /// size matter); `seed` seeds `act(greedy=False)`.
     #[new]

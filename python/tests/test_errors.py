@@ -93,7 +93,7 @@ def test_damaged_or_mismatched_policy_files_are_policy_file_errors(tmp_path):
     with pytest.raises(ValueError, match="finite"):
         policy.act(np.full((5, policy.obs_dim), np.nan, dtype=np.float32))
     with pytest.raises(ValueError, match="layout"):
-        fmaac.HeuristicPolicy().act(np.zeros((5, 50), dtype=np.float32))
+        fmaac.PlannerPolicy().act(np.zeros((5, 50), dtype=np.float32))
     # Finite observations far outside the sensors' ranges overflow the
     # actor's logits: an error naming the actor, never a silent action.
     huge = np.zeros((5, policy.obs_dim), dtype=np.float32)

@@ -27,7 +27,7 @@ def play(policy, config, seed):
 def test_a_policy_plays_the_episode_trainer_eval_plays(trainer, name):
     steps, seed = 400, 3
     if name == "heuristic":
-        policy, arg = fmaac.HeuristicPolicy(), "planner"
+        policy, arg = fmaac.PlannerPolicy(), "planner"
         config = {"episode_len": steps}
     else:
         path = BUNDLED / f"{name}.safetensors"
@@ -76,7 +76,7 @@ def test_batches_act_like_their_environments():
 
 def test_planner_and_random_play():
     env = fmaac.Env(episode_len=1500)
-    planner = fmaac.HeuristicPolicy(env.config)
+    planner = fmaac.PlannerPolicy(env.config)
     obs = env.reset(0)
     while not env.done:
         obs, _, _ = env.step(planner.act(obs))
@@ -92,3 +92,7 @@ def test_the_module_is_built_for_any_x86_64():
     info = fmaac.build_info()
     if info["target_arch"] == "x86_64":
         assert not info["avx2"] and not info["fma"], "the extension must not assume AVX2 or FMA"
+
+
+def test_the_planner_keeps_its_older_name():
+    assert fmaac.HeuristicPolicy is fmaac.PlannerPolicy
