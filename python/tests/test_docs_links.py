@@ -8,7 +8,7 @@ import re
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-SKIP = {"node_modules", "third_party", "target", ".git", "pkg", "vendor"}
+SKIP = {"node_modules", "third_party", "target", ".git", "pkg", "vendor", ".pytest_cache", ".venv"}
 PAGES = sorted(p for p in ROOT.rglob("*.md") if not SKIP & set(p.relative_to(ROOT).parts))
 LINK = re.compile(r"\]\(([^)\s]+)\)")
 FENCE = re.compile(r"^(```|~~~).*?^\1", re.S | re.M)
