@@ -73,12 +73,11 @@ pub struct EnvConfig {
 /// not work"); commit 599e379 is the last that has them.
 pub const REMOVED_FIELDS: [&str; 3] = ["lone_holder_waits", "partner_call", "assigned_targets"];
 
-/// The removed training lever (see [`REMOVED_FIELDS`]) that a JSON object
-/// of config fields sets, if any, and why it cannot be read.
-pub fn removed_field(
-    fields: &serde_json::Map<alloc::string::String, serde_json::Value>,
-) -> Option<alloc::string::String> {
-    let field = REMOVED_FIELDS.iter().find(|f| fields.contains_key(**f))?;
+/// The removed training lever (see [`REMOVED_FIELDS`]) among a config's
+/// fields (`has` says whether a field is set, in JSON or TOML), if any,
+/// and why it cannot be read.
+pub fn removed_field(has: impl Fn(&str) -> bool) -> Option<alloc::string::String> {
+    let field = REMOVED_FIELDS.iter().find(|f| has(f))?;
     Some(alloc::format!(
         "`{field}` is no longer a setting: it was a training lever that did not help (docs/results, \"What did \
          not work\"); commit 599e379 still reads it"
@@ -246,7 +245,7 @@ impl EnvConfig {
             });
         }
         if let serde_json::Value::Object(fields) = &value
-            && let Some(reason) = removed_field(fields)
+            && let Some(reason) = removed_field(|k| fields.contains_key(k))
         {
             return Err(ConfigError::Json { reason });
         }

@@ -258,14 +258,15 @@ impl PolicyFile {
             return Err(PolicyError::Version { found: version });
         }
         let json = md.get("policy").ok_or_else(|| PolicyError::Metadata("no \"policy\" entry".into()))?;
+        let bad = |e: serde_json::Error| PolicyError::Metadata(format!("{e}"));
+        let value: serde_json::Value = serde_json::from_str(json).map_err(bad)?;
         // A file trained with a lever this version dropped says which.
-        if let Ok(serde_json::Value::Object(m)) = serde_json::from_str::<serde_json::Value>(json)
-            && let Some(serde_json::Value::Object(env)) = m.get("env")
-            && let Some(reason) = crate::config::removed_field(env)
+        if let Some(serde_json::Value::Object(env)) = value.get("env")
+            && let Some(reason) = crate::config::removed_field(|k| env.contains_key(k))
         {
             return Err(PolicyError::Metadata(format!("its env config cannot be read: {reason}")));
         }
-        let meta: PolicyMeta = serde_json::from_str(json).map_err(|e| PolicyError::Metadata(format!("{e}")))?;
+        let meta: PolicyMeta = serde_json::from_value(value).map_err(bad)?;
         meta.check()?;
 
         let shapes = meta.arch.layers(&meta.layout);

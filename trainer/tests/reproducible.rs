@@ -6,6 +6,15 @@
 //! At a fixed thread count on one machine. Across machines the figures can
 //! differ: burn's matrix products pick their kernels (AVX2, AVX-512) from
 //! the CPU at run time.
+//!
+//! And the same default run gives the same numbers as before: a short run
+//! of the default protocol per learner against the fingerprint stored in
+//! `tests/fingerprint.json` (its metrics log and a hash of its policy
+//! file), per kind of CPU; on a kind with none stored the test says so and
+//! checks nothing. Refactors must leave it alone. A change meant to change
+//! training (a new default, a fix in a learner) rewrites it, and says so in
+//! its commit: `FMAAC_WRITE_FINGERPRINT=1 cargo test -p fmaac-trainer --test
+//! reproducible fingerprint`.
 
 #![allow(clippy::unwrap_used)]
 
@@ -195,4 +204,70 @@ fn a_trainer_process_writes_the_same_run_and_its_config_file_trains_it_again() {
     }
     std::fs::remove_dir_all(&d).ok();
     std::fs::remove_dir_all(&again).ok();
+}
+
+const FINGERPRINTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fingerprint.json");
+
+/// The kind of CPU whose kernels the figures come from.
+fn cpu_kind() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        return "x86_64-avx512";
+    }
+    #[cfg(target_arch = "x86_64")]
+    return "x86_64-avx2";
+    #[allow(unreachable_code)]
+    std::env::consts::ARCH
+}
+
+/// FNV-1a, 64 bits: enough to tell two policy files apart.
+fn fnv(bytes: &[u8]) -> String {
+    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
+    format!("{h:016x}")
+}
+
+/// Serialises the rewrites of the fingerprint file by this process's tests.
+static FINGERPRINT_FILE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// The default run of `algo` (12 episodes of [`small`]) against its stored
+/// fingerprint, or (with `FMAAC_WRITE_FINGERPRINT`) stored as it.
+fn matches_its_fingerprint(algo: Algo) {
+    let (log, policy) = run(&TrainConfig { episodes: 12, ..small(algo, 3) }, &format!("fingerprint-{}", algo.name()));
+    let got = serde_json::json!({ "log": log, "policy_fnv1a": fnv(&policy) });
+    let kind = cpu_kind();
+    let _file = FINGERPRINT_FILE.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut stored: serde_json::Value = std::fs::read_to_string(FINGERPRINTS)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(serde_json::json!({}));
+    if std::env::var_os("FMAAC_WRITE_FINGERPRINT").is_some() {
+        stored[kind][algo.name()] = got;
+        std::fs::write(FINGERPRINTS, serde_json::to_string_pretty(&stored).unwrap() + "\n").unwrap();
+        return;
+    }
+    let Some(want) = stored.get(kind).and_then(|k| k.get(algo.name())) else {
+        eprintln!("no fingerprint of {} for a {kind} CPU in {FINGERPRINTS}: nothing to compare", algo.name());
+        return;
+    };
+    let as_outcome = |v: &serde_json::Value| -> Outcome {
+        (v["log"].as_array().unwrap().clone(), v["policy_fnv1a"].as_str().unwrap().as_bytes().to_vec())
+    };
+    if let Some(d) = first_difference(&as_outcome(want), &as_outcome(&got)) {
+        panic!("{}: the default run differs from its fingerprint at {d}", algo.name());
+    }
+}
+
+#[test]
+fn the_default_fmaac_run_matches_its_fingerprint() {
+    matches_its_fingerprint(Algo::Fmaac);
+}
+
+#[test]
+fn the_default_mappo_run_matches_its_fingerprint() {
+    matches_its_fingerprint(Algo::Mappo);
+}
+
+#[test]
+fn the_default_maddpg_run_matches_its_fingerprint() {
+    matches_its_fingerprint(Algo::Maddpg);
 }

@@ -345,19 +345,18 @@ impl TrainConfig {
     /// A run's `config.json`, naming any setting this version no longer
     /// has ([`super::config_file::REMOVED`]) rather than an unknown field.
     pub fn from_json(text: &str) -> Result<Self> {
-        if let Ok(serde_json::Value::Object(fields)) = serde_json::from_str::<serde_json::Value>(text)
-            && let Some((key, why)) =
-                super::config_file::REMOVED.iter().find(|(k, _)| *k != "hyper" && fields.contains_key(*k))
+        let value: serde_json::Value = serde_json::from_str(text)?;
+        if let Some((key, why)) =
+            super::config_file::REMOVED.iter().find(|(k, _)| *k != "hyper" && value.get(k).is_some())
         {
             bail!("`{key}` is no longer a setting: {why}; commit 599e379 still trains this run");
         }
-        if let Ok(serde_json::Value::Object(fields)) = serde_json::from_str::<serde_json::Value>(text)
-            && let Some(serde_json::Value::Object(env)) = fields.get("env")
-            && let Some(reason) = fmaac_core::config::removed_field(env)
+        if let Some(serde_json::Value::Object(env)) = value.get("env")
+            && let Some(reason) = fmaac_core::config::removed_field(|k| env.contains_key(k))
         {
             bail!("its env config cannot be read: {reason}");
         }
-        Ok(serde_json::from_str(text)?)
+        Ok(serde_json::from_value(value)?)
     }
 
     /// The config with the fields that may change on resume (the episode

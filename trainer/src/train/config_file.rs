@@ -210,11 +210,9 @@ fn lay(table: &mut Table, layer: Table, algo: Algo, origin: &Origin) -> Result<(
             continue;
         }
         if let (true, Value::Table(env)) = (key == "env", &value)
-            && let Some(field) = fmaac_core::config::REMOVED_FIELDS.iter().find(|f| env.contains_key(**f))
+            && let Some(reason) = fmaac_core::config::removed_field(|k| env.contains_key(k))
         {
-            bail!(
-                "{origin}: `env.{field}` is no longer a setting: a training lever that did not help (commit 599e379 has it)"
-            );
+            bail!("{origin}: in env: {reason}");
         }
         let Some(learner) = LEARNERS.iter().find(|a| a.name() == key) else {
             merge_key(table, key, value);
@@ -422,6 +420,8 @@ mod tests {
         assert!(e.contains("batch must be at least 1"), "{e}");
         let e = err(None, &["guide_envs=1"]);
         assert!(e.contains("no longer a setting") && e.contains("planner-guided"), "{e}");
+        let e = err(None, &["env.partner_call=true"]);
+        assert!(e.contains("--set env.partner_call=true") && e.contains("no longer a setting"), "{e}");
         let e = err(None, &["env.num_agents=0"]);
         assert!(e.contains("num_agents"), "{e}");
 
