@@ -14,7 +14,7 @@ use libmimalloc_sys::{mi_option_set, mi_option_t};
 #[global_allocator]
 static ALLOC: Counted = Counted(mimalloc::MiMalloc);
 
-/// mimalloc, telling [`fmaac_trainer::profile`] of each allocation (a
+/// mimalloc, telling [`fmaac_learn::profile`] of each allocation (a
 /// relaxed load and nothing more while no profile runs).
 struct Counted(mimalloc::MiMalloc);
 
@@ -23,13 +23,13 @@ struct Counted(mimalloc::MiMalloc);
 #[allow(unsafe_code)]
 unsafe impl std::alloc::GlobalAlloc for Counted {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-        fmaac_trainer::profile::note_allocation(layout.size());
+        fmaac_learn::profile::note_allocation(layout.size());
         // SAFETY: the caller's contract, passed on.
         unsafe { self.0.alloc(layout) }
     }
 
     unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
-        fmaac_trainer::profile::note_allocation(layout.size());
+        fmaac_learn::profile::note_allocation(layout.size());
         // SAFETY: as `alloc`.
         unsafe { self.0.alloc_zeroed(layout) }
     }
@@ -40,7 +40,7 @@ unsafe impl std::alloc::GlobalAlloc for Counted {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
-        fmaac_trainer::profile::note_allocation(new_size);
+        fmaac_learn::profile::note_allocation(new_size);
         // SAFETY: as `alloc`.
         unsafe { self.0.realloc(ptr, layout, new_size) }
     }

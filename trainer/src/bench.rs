@@ -133,7 +133,8 @@ pub fn actor(arch: fmaac_core::nn::ActorArch, name: &str, agents: usize, iterati
     let layout = *env.layout();
     let mut rng = EnvRng::new(3);
     let device = burn::tensor::Device::flex();
-    let nets = crate::init::random_nets(&arch, &EnvConfig { num_agents: agents, ..EnvConfig::default() }, 3, &device);
+    let nets =
+        fmaac_learn::policy::random_nets(&arch, &EnvConfig { num_agents: agents, ..EnvConfig::default() }, 3, &device);
     let actors = nets.to_core()?;
     // A pool of real observations, so zero-skipping sees realistic inputs.
     let mut pool = Vec::new();
@@ -240,30 +241,6 @@ pub struct UpdateBench {
     pub gemm: Vec<crate::roofline::GemmRate>,
 }
 
-/// Transitions of random play on `cfg`, to sample minibatches from.
-pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<crate::replay::ReplayBuffer> {
-    let mut env = Env::new(cfg.clone())?;
-    let n = cfg.num_agents;
-    let layout = *env.layout();
-    let mut buffer = crate::replay::ReplayBuffer::new(n, layout.len(), transitions);
-    let mut rng = EnvRng::new(seed);
-    let (mut actions, mut probs) = (vec![Action::Hover; n], vec![0.0; n * Action::COUNT]);
-    let mut episode = seed;
-    for _ in 0..transitions {
-        if env.is_done() {
-            episode += 1;
-            env.reset(episode);
-        }
-        let before = env.observations().to_vec();
-        RandomPolicy.act(&before, &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions)?;
-        let indices: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
-        let s = env.step(&actions)?;
-        // The paper's MAAC discount; the benchmark times updates, not values.
-        buffer.push(&before, &indices, s.rewards, s.observations, 0.99);
-    }
-    Ok(buffer)
-}
-
 /// Times `updates` updates of the learner of `run` (its hyperparameters;
 /// agents and observations from `cfg`), `batch` samples each, on
 /// `device`; beside them, the matrix-product micro-benchmark of
@@ -276,14 +253,14 @@ pub fn update(
     device: &burn::tensor::Device,
 ) -> Result<UpdateBench> {
     // As training runs: denormals flushed.
-    crate::fpenv::with_flushed_denormals(|| {
-        let buffer = random_replay(cfg, 4 * batch, 7)?;
+    fmaac_learn::fpenv::with_flushed_denormals(|| {
+        let buffer = fmaac_learn::replay::random_replay(cfg, 4 * batch, 7)?;
         let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
         let run = crate::train::TrainConfig { env: cfg.clone(), seed: 3, ..run.clone() };
         let algo = run.algo;
         let mut learner = crate::train::new_learner(&run, device)?;
         let mut rng = EnvRng::new(11);
-        let mut b = crate::replay::Batch::default();
+        let mut b = fmaac_learn::replay::Batch::default();
         let mut times = Vec::with_capacity(updates);
         for k in 0..updates + 2 {
             buffer.sample(batch, true, &mut rng, &mut b);
@@ -293,7 +270,7 @@ pub fn update(
                 times.push(start.elapsed().as_secs_f64() * 1e3);
             }
         }
-        let s = crate::stats::Summary::of(&times);
+        let s = fmaac_learn::stats::Summary::of(&times);
         let flops = match &run.hyper {
             crate::train::Hyper::Maac(h) => Some(crate::roofline::maac_update_flops(h, &layout, cfg.num_agents, batch)),
             _ => None,
@@ -354,7 +331,7 @@ pub struct TrainBench {
     pub rollout_speedup_vs_baseline: f64,
     /// Where the learner's run spent its time (`--profile`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub profile: Option<crate::profile::Profile>,
+    pub profile: Option<fmaac_learn::profile::Profile>,
 }
 
 /// Trains `cfg` (into a temporary run folder, removed afterwards) and
@@ -383,7 +360,7 @@ pub fn train_rate(cfg: &crate::train::TrainConfig, device: &burn::tensor::Device
 /// default protocol (`configs/default.toml`: its decision
 /// period, environments, update cadence and batch) on `env`, one after the
 /// other; with `profile`, the learner's run is profiled
-/// ([`crate::profile`]).
+/// ([`fmaac_learn::profile`]).
 pub fn train(
     learner: crate::train::Algo,
     baseline: crate::train::Algo,
@@ -400,10 +377,10 @@ pub fn train(
         c.checkpoint_every = episodes.max(1);
         c
     };
-    crate::profile::start(profile);
+    fmaac_learn::profile::start(profile);
     let learner = train_rate(&config(learner), device);
-    let profile = learner.as_ref().ok().filter(|_| profile).map(|r| crate::profile::report(r.seconds));
-    crate::profile::start(false);
+    let profile = learner.as_ref().ok().filter(|_| profile).map(|r| fmaac_learn::profile::report(r.seconds));
+    fmaac_learn::profile::start(false);
     let learner = learner?;
     let baseline = train_rate(&config(baseline), device)?;
     Ok(TrainBench {

@@ -26,10 +26,10 @@ use fmaac_core::{ActMode, ObsScaling};
 use serde::Serialize;
 
 use crate::eval::{EvalReport, LoadedPolicy, evaluate};
-use crate::maac::MaacHyper;
-use crate::nets::critic::Dissimilarity;
 use crate::plot::{self, Band};
 use crate::train::{Algo, EpisodeRecord, Hyper, TrainConfig};
+use fmaac_learn::maac::MaacHyper;
+use fmaac_learn::nets::critic::Dissimilarity;
 
 /// What the shaded band around a learner's mean curve shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
@@ -241,7 +241,7 @@ pub fn band_of(label: &str, runs: &[&Run], window: usize, kind: BandKind, metric
     let mut b = Band { label: format!("{label} ({n} seed{})", if n == 1 { "" } else { "s" }), ..Band::default() };
     for k in 0..len {
         let column: Vec<f64> = curves.iter().map(|c| c[k]).collect();
-        let s = crate::stats::Summary::of(&column);
+        let s = fmaac_learn::stats::Summary::of(&column);
         let (lo, hi) = match kind {
             BandKind::Ci95 => {
                 let half = if n > 1 { t975(n - 1) * s.std / (n as f64).sqrt() } else { 0.0 };
@@ -285,7 +285,7 @@ pub struct TableRow {
 
 fn row(label: &str, episodes: u64, reports: &[&EvalReport]) -> TableRow {
     let across = |f: fn(&EvalReport) -> f64| {
-        let s = crate::stats::Summary::of(&reports.iter().map(|r| f(r)).collect::<Vec<_>>());
+        let s = fmaac_learn::stats::Summary::of(&reports.iter().map(|r| f(r)).collect::<Vec<_>>());
         (s.mean, s.std)
     };
     TableRow {

@@ -26,9 +26,9 @@ use fmaac_core::{ActMode, Action, Env, EnvRng, NeuralPolicy, Policy};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::stats::mean_std;
-use crate::train::rollout::{Protocol, derive_seed};
 use crate::train::{EpisodeRecord, new_learner};
+use fmaac_learn::rollout::{Protocol, derive_seed};
+use fmaac_learn::stats::mean_std;
 
 /// Stream of [`derive_seed`] for the diagnostic's episodes and rollouts.
 const DIAGNOSE: u64 = 7;
@@ -338,7 +338,7 @@ mod tests {
         let cfg = fmaac_core::EnvConfig { num_agents: 2, episode_len: 500, ..Default::default() };
         let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
         let device = burn::tensor::Device::flex();
-        let actors = crate::nets::actor::ActorBank::init(fmaac_core::nn::ActorArch::maac(), layout, 2, &device)
+        let actors = fmaac_learn::nets::actor::ActorBank::init(fmaac_core::nn::ActorArch::maac(), layout, 2, &device)
             .to_core()
             .unwrap();
         let mut env = Env::new(cfg).unwrap();

@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::stats::Summary;
+use fmaac_learn::stats::Summary;
 
 /// Which policy to evaluate, as named on the command line.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -5,8 +5,8 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use fmaac_core::nn::{Actor, ActorArch};
-use fmaac_core::{EnvConfig, ObsLayout, PolicyFile, PolicyMeta};
+use fmaac_core::PolicyFile;
+use fmaac_learn::Checkpoint;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder,
 /// flushed to disk, then renamed over `path`. A crash leaves either the old
@@ -34,36 +34,22 @@ pub fn read_policy(path: &Path) -> Result<PolicyFile> {
     PolicyFile::from_bytes(&bytes).with_context(|| format!("policy file {} is not usable", path.display()))
 }
 
-/// A policy file of `actors` (one per UAV of `env`), with the metadata a
-/// consumer needs to run them.
-pub fn policy_file(
-    algorithm: &str,
-    arch: ActorArch,
-    env: EnvConfig,
-    seed: u64,
-    episodes: u64,
-    actors: Vec<Actor>,
-) -> Result<PolicyFile> {
-    let meta = PolicyMeta {
-        algorithm: algorithm.into(),
-        arch,
-        layout: ObsLayout::new(env.resolved_radar_slots()),
-        obs_scaling: env.obs_scaling,
-        // One per UAV, or one shared by all.
-        agents_trained: actors.len(),
-        env,
-        seed,
-        episodes,
-        eval: None,
-        decision_period: 1,
-    };
-    Ok(PolicyFile::new(meta, actors)?)
-}
-
 /// Writes a policy file atomically.
 pub fn write_policy(path: &Path, policy: &PolicyFile) -> Result<()> {
     let bytes = policy.to_bytes().context("cannot serialise the policy")?;
     write_atomic(path, &bytes)
+}
+
+/// Writes a checkpoint atomically: a run killed while writing keeps its
+/// previous one.
+pub fn write_checkpoint(path: &Path, ckpt: &Checkpoint) -> Result<()> {
+    write_atomic(path, &ckpt.to_bytes()?)
+}
+
+/// Reads a checkpoint, naming the file in every error.
+pub fn read_checkpoint(path: &Path) -> Result<Checkpoint> {
+    let bytes = fs::read(path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    Checkpoint::from_bytes(&bytes).with_context(|| format!("checkpoint {} is not usable", path.display()))
 }
 
 #[cfg(test)]

@@ -1,28 +1,19 @@
 //! # fmaac-trainer
 //!
-//! The library behind the `trainer` binary: training runs ([`train`]),
-//! the MAAC / F-MAAC update ([`maac`]) and its burn networks ([`nets`]),
-//! evaluation, benchmarks and policy I/O. Library code never picks a
-//! device; it takes a `&Device`, and only `main` chooses.
+//! The library behind the `trainer` binary: run folders over
+//! [`fmaac_learn::Run`] ([`train`]), evaluation, comparisons, plots,
+//! benchmarks and policy I/O. The learners themselves live in
+//! `fmaac-learn`. Library code never picks a device; it takes a `&Device`,
+//! and only `main` chooses.
 
 pub mod bench;
 pub mod compare;
-pub mod ddpg;
 pub mod diagnose;
 pub mod env_args;
 pub mod eval;
 pub mod experiment;
-pub mod fpenv;
-pub mod init;
 pub mod io;
-pub mod learner;
-pub mod maac;
-pub mod nets;
 pub mod plot;
-pub mod ppo;
-pub mod profile;
-pub mod replay;
 pub mod roofline;
-pub mod stats;
 pub mod summarize;
 pub mod train;

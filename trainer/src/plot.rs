@@ -141,7 +141,7 @@ pub struct BoxStats {
 impl BoxStats {
     /// The summary of `values` (all zeros when empty).
     pub fn of(values: &[f64]) -> Self {
-        let s = crate::stats::Summary::of(values);
+        let s = fmaac_learn::stats::Summary::of(values);
         let fence = 1.5 * (s.q3 - s.q1);
         let inside = |v: &&f64| **v >= s.q1 - fence && **v <= s.q3 + fence;
         let low = values.iter().filter(inside).copied().fold(s.q1, f64::min);

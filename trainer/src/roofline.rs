@@ -16,8 +16,8 @@ use burn::tensor::{Device, Distribution, Tensor};
 use fmaac_core::{Action, ObsLayout};
 use serde::Serialize;
 
-use crate::maac::MaacHyper;
-use crate::nets::critic::Dissimilarity;
+use fmaac_learn::maac::MaacHyper;
+use fmaac_learn::nets::critic::Dissimilarity;
 
 /// Multiply-adds of the attention critic's forward pass for one agent's
 /// row (one agent in one sample).
@@ -42,7 +42,7 @@ pub fn critic_macs_per_row(h: &MaacHyper, obs_dim: usize, agents: usize) -> usiz
     encoders + heads + attention + q_head + dv
 }
 
-/// FLOPs of one [`crate::maac::Maac::update`] on `batch` samples of
+/// FLOPs of one [`fmaac_learn::maac::Maac::update`] on `batch` samples of
 /// `agents` agents: the target actors and target critic forward, the
 /// critic forward and backward, the actors forward and backward, and the
 /// updated critic forward once more for the baseline.

@@ -46,8 +46,8 @@
 
 use burn::tensor::Device;
 use fmaac_core::{ActMode, Action, EnvConfig, ObsScaling};
+use fmaac_learn::stats::Summary;
 use fmaac_trainer::eval::{LoadedPolicy, evaluate};
-use fmaac_trainer::stats::Summary;
 use fmaac_trainer::train::{Algo, RunOptions, TrainConfig, train};
 
 /// The small scene under the default protocol, 1 500 episodes.

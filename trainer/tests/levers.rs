@@ -127,7 +127,7 @@ fn kept_checkpoints_are_written_and_diagnosed_in_their_own_units() {
     kept.sort();
     assert_eq!(kept, ["episode-000004.safetensors"]);
     let path = fmaac_trainer::train::kept_checkpoint(&d, 4);
-    let ckpt = fmaac_trainer::train::checkpoint::Checkpoint::load(&path).unwrap();
+    let ckpt = fmaac_trainer::io::read_checkpoint(&path).unwrap();
     assert_eq!(ckpt.progress.episodes, 4);
 
     let records = log(&d);

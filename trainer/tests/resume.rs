@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use burn::tensor::Device;
 use fmaac_core::{EnvConfig, ObsScaling};
-use fmaac_trainer::train::checkpoint::Checkpoint;
+use fmaac_trainer::io::read_checkpoint;
 use fmaac_trainer::train::{Algo, EpisodeRecord, Hyper, RunOptions, TrainConfig, new_learner, train};
 
 /// A run small enough for a debug build: 2 UAVs, 40-step episodes.
@@ -70,7 +70,7 @@ fn resumes(algo: Algo) {
     let d = dir(&format!("continue-{}", algo.name()));
     let first = train(&d, tiny(algo, 4), None, &opts(false)).unwrap();
     assert_eq!(first.episodes, 4);
-    let saved = Checkpoint::load(&d.join("checkpoint.safetensors")).unwrap();
+    let saved = read_checkpoint(&d.join("checkpoint.safetensors")).unwrap();
     assert_eq!((saved.progress.episodes, saved.progress.updates), (4, first.updates));
     assert!(first.updates > 0, "the tiny run must update");
 
@@ -81,7 +81,7 @@ fn resumes(algo: Algo) {
     fresh.restore(&saved.learner).unwrap();
     let restored = fresh.state().unwrap();
     assert!(restored.modules == saved.learner.modules, "networks and their ids come back");
-    let names = |s: &fmaac_trainer::learner::LearnerState| s.optimizers.iter().map(|o| o.0.clone()).collect::<Vec<_>>();
+    let names = |s: &fmaac_learn::learner::LearnerState| s.optimizers.iter().map(|o| o.0.clone()).collect::<Vec<_>>();
     assert_eq!(names(&restored), names(&saved.learner));
 
     // A second session goes on to 6 episodes; the log has each once.
@@ -215,23 +215,23 @@ fn a_run_killed_at_any_moment_resumes() {
             .spawn()
             .unwrap();
         let start = Instant::now();
-        let base = Checkpoint::load(&ckpt).map(|c| c.progress.episodes).unwrap_or(0);
+        let base = read_checkpoint(&ckpt).map(|c| c.progress.episodes).unwrap_or(0);
         // Wait for this session to pass a checkpoint, then kill it.
-        while Checkpoint::load(&ckpt).map(|c| c.progress.episodes).unwrap_or(0) <= base {
+        while read_checkpoint(&ckpt).map(|c| c.progress.episodes).unwrap_or(0) <= base {
             assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint within two minutes");
             std::thread::sleep(Duration::from_millis(5));
         }
         std::thread::sleep(Duration::from_millis(delay_ms));
         child.kill().unwrap();
         child.wait().unwrap();
-        Checkpoint::load(&ckpt).expect("the last checkpoint survives a kill");
+        read_checkpoint(&ckpt).expect("the last checkpoint survives a kill");
     }
     // What a kill inside a checkpoint write leaves: a torn temporary file
     // beside the intact previous checkpoint.
     let torn = d.join(".checkpoint.safetensors.4242.tmp");
     let good = std::fs::read(&ckpt).unwrap();
     std::fs::write(&torn, &good[..good.len() / 2]).unwrap();
-    let before = Checkpoint::load(&ckpt).unwrap().progress.episodes;
+    let before = read_checkpoint(&ckpt).unwrap().progress.episodes;
     let out = Command::new(bin).args(args(true, before + 2)).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     // The finished run is evaluated beside the planner and random play,
@@ -242,7 +242,7 @@ fn a_run_killed_at_any_moment_resumes() {
     }
     let policy = fmaac_trainer::io::read_policy(&d.join("policy.safetensors")).unwrap();
     assert_eq!(policy.meta.eval.map(|e| (e.episodes, e.steps)), Some((2, 3000)));
-    let after = Checkpoint::load(&ckpt).unwrap().progress.episodes;
+    let after = read_checkpoint(&ckpt).unwrap().progress.episodes;
     assert_eq!(after, before + 2);
     assert!(!torn.exists(), "the torn temporary file is cleaned up");
     let logged = episodes_logged(&d);

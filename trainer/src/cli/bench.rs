@@ -45,10 +45,10 @@ pub enum BenchCommand {
     /// alone.
     Train {
         /// The learner.
-        #[arg(long, value_enum, default_value_t = Algo::Mappo)]
+        #[arg(long, value_parser = super::algo(), default_value_t = Algo::Mappo)]
         algo: Algo,
         /// The baseline learner.
-        #[arg(long, value_enum, default_value_t = Algo::Fmaac)]
+        #[arg(long, value_parser = super::algo(), default_value_t = Algo::Fmaac)]
         baseline: Algo,
         /// Episodes each trains (1000 steps each).
         #[arg(long, default_value_t = 64)]
@@ -72,7 +72,7 @@ pub enum BenchCommand {
     /// in the same run.
     Update {
         /// The learner.
-        #[arg(long, value_enum, default_value_t = Algo::Maac)]
+        #[arg(long, value_parser = super::algo(), default_value_t = Algo::Maac)]
         algo: Algo,
         /// Whose hyperparameters: a config as `train --config` takes
         /// (`default`: the default protocol's shared parameters and learned

@@ -86,7 +86,7 @@ pub struct ExperimentArgs {
     jobs: usize,
     /// Learners to add to the experiment's own, comma-separated (e.g.
     /// `mappo,ippo`); on-policy ones keep their own --envs default.
-    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    #[arg(long, value_parser = super::algo(), value_delimiter = ',', num_args = 1..)]
     with: Vec<Algo>,
     /// Folder of the runs and results [default: runs/fig9; runs/fig10 for
     /// fig10 and table7, which share their runs].

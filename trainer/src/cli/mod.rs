@@ -38,3 +38,11 @@ pub fn arch_of(arch: ArchName) -> (ActorArch, &'static str) {
         ArchName::Maac => (ActorArch::maac(), "maac"),
     }
 }
+
+/// The parser of `--algo` and its kin: the learners' names, which `--help`
+/// lists.
+pub fn algo() -> impl clap::builder::TypedValueParser<Value = fmaac_trainer::train::Algo> {
+    use clap::builder::TypedValueParser;
+    use fmaac_trainer::train::Algo;
+    clap::builder::PossibleValuesParser::new(Algo::ALL.map(Algo::name)).try_map(|s| Algo::from_name(&s))
+}

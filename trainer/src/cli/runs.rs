@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use fmaac_trainer::env_args::EnvArgs;
-use fmaac_trainer::{init, io};
+use fmaac_trainer::io;
 
 use super::ArchName;
 
@@ -106,7 +106,7 @@ pub fn diagnose(
 ) -> Result<()> {
     let opts =
         fmaac_trainer::diagnose::DiagnoseOptions { episodes, states_per_episode: states, rollouts, seed, checkpoint };
-    let r = fmaac_trainer::fpenv::with_flushed_denormals(|| {
+    let r = fmaac_learn::fpenv::with_flushed_denormals(|| {
         fmaac_trainer::diagnose::diagnose(run, &opts, &burn::tensor::Device::flex())
     })?;
     if json {
@@ -143,7 +143,7 @@ pub fn inspect(policy: &Path) -> Result<()> {
 /// Runs `trainer policy-init`.
 pub fn policy_init(arch: ArchName, seed: u64, out: &Path, env: &EnvArgs) -> Result<()> {
     let (a, name) = super::arch_of(arch);
-    let file = init::random_policy(a, name, env.resolve(None)?, seed)?;
+    let file = fmaac_learn::policy::random_policy(a, name, env.resolve(None)?, seed)?;
     io::write_policy(out, &file)?;
     println!("wrote {} untrained {name} actors to {}", file.actors.len(), out.display());
     Ok(())

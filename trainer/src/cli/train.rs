@@ -15,7 +15,7 @@ use fmaac_trainer::{eval, io};
 #[derive(clap::Args, Debug)]
 pub struct TrainArgs {
     /// The learner [default: the config's `algo`, else fmaac].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::algo())]
     algo: Option<Algo>,
     /// The config: `default` (configs/default.toml, the five-UAV protocol
     /// of docs/results), `paper` (Table 5) or a TOML file, such as a run's

@@ -14,10 +14,10 @@ use anyhow::{Context, Result, bail};
 use burn::tensor::Device;
 use fmaac_core::PolicyFile;
 
-use super::checkpoint::Checkpoint;
-use super::config::TrainConfig;
-use super::folder::{CHECKPOINT, CONFIG, policy_file};
-use super::off_policy::new_learner;
+use fmaac_learn::run::{new_learner, new_ppo, policy_file};
+use fmaac_learn::{Checkpoint, TrainConfig};
+
+use super::folder::{CHECKPOINT, CONFIG};
 
 /// The run folder's config and a checkpoint of it (`checkpoint`, or the
 /// latest when `None`), refused when the checkpoint belongs to another
@@ -31,7 +31,7 @@ pub fn open_checkpoint(dir: &Path, checkpoint: Option<&Path>) -> Result<(TrainCo
     cfg.validate()?;
     let latest = dir.join(CHECKPOINT);
     let path = checkpoint.unwrap_or(&latest);
-    let ckpt = Checkpoint::load(path)?;
+    let ckpt = crate::io::read_checkpoint(path)?;
     if ckpt.fingerprint != cfg.fingerprint() {
         bail!("the checkpoint {} belongs to another config than {}", path.display(), config_path.display());
     }
@@ -54,7 +54,7 @@ pub fn export(dir: &Path, checkpoint: &Path, out: &Path, device: &Device) -> Res
 pub fn policy_of(dir: &Path, checkpoint: &Path, device: &Device) -> Result<PolicyFile> {
     let (cfg, ckpt) = open_checkpoint(dir, Some(checkpoint))?;
     let actors = if cfg.algo.is_on_policy() {
-        let mut ppo = super::new_ppo(&cfg, device)?;
+        let mut ppo = new_ppo(&cfg, device)?;
         ppo.restore(&ckpt.learner).context("the checkpoint does not fit this run's networks")?;
         vec![ppo.export_actor()?]
     } else {

@@ -1,6 +1,6 @@
 //! A run folder: its files, the config it records, its metrics log, its
-//! progress bar, and the session that appends to them. Shared by the two
-//! training loops ([`super::off_policy`], [`super::on_policy`]).
+//! progress bar, and the session that appends to them while a
+//! [`fmaac_learn::Run`] plays.
 
 use std::collections::VecDeque;
 use std::fs;
@@ -10,70 +10,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use burn::tensor::Device;
-use fmaac_core::PolicyFile;
+use fmaac_learn::run::BatchOutcome;
+use fmaac_learn::{Checkpoint, Progress, Run, TrainConfig};
 use indicatif::{ProgressBar, ProgressStyle};
-
-use super::checkpoint::{Checkpoint, Progress};
-use super::config::TrainConfig;
-use crate::learner::UpdateStats;
-
-/// One line of `metrics.jsonl`: a finished episode, and the mean of the
-/// updates made while it ran.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct EpisodeRecord {
-    /// 1-based episode number.
-    pub episode: u64,
-    /// Environment steps of the run when it ended (all environments).
-    pub env_steps: u64,
-    /// Mean over UAVs of their episode return.
-    pub mean_episode_reward: f64,
-    /// Small cargo delivered.
-    pub small: u32,
-    /// Big cargo delivered.
-    pub big: u32,
-    /// The paper's Score ([`fmaac_core::EpisodeMetrics::score`]).
-    pub score: f64,
-    /// Distance flown by all UAVs (m).
-    pub movement: f64,
-    /// Collisions.
-    pub collisions: u32,
-    /// Updates of the run so far.
-    pub updates: u64,
-    /// Mean critic loss of this episode's updates (none before the first).
-    pub critic_loss: Option<f64>,
-    /// Mean actor loss.
-    pub actor_loss: Option<f64>,
-    /// Mean policy entropy (nats).
-    pub policy_entropy: Option<f64>,
-    /// Mean attention entropy (nats).
-    pub attention_entropy: Option<f64>,
-    /// Mean fraction of non-zero dissimilarity weights (F-MAAC).
-    pub dissimilarity_nonzero: Option<f64>,
-    /// Training wall time of the run so far (s).
-    pub wall_seconds: f64,
-    /// Mean entropy weight alpha of the episode's updates (MAAC, F-MAAC).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub alpha: Option<f64>,
-    /// Mean critic value of the sampled transitions' actions.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub q_mean: Option<f64>,
-    /// Mean critic target.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub target_mean: Option<f64>,
-    /// Mean standard deviation of the actors' advantages.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub advantage_std: Option<f64>,
-    /// The reward normaliser's mean and standard deviation (the replay
-    /// buffer's, averaged over UAVs) when the episode ended.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reward_mean: Option<f64>,
-    /// See `reward_mean`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reward_std: Option<f64>,
-    /// PPO: the mean share of samples whose ratio left the clip range.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub clip_fraction: Option<f64>,
-}
 
 /// How `train` runs.
 #[derive(Clone, Debug)]
@@ -171,7 +110,7 @@ pub(super) fn open(
         }
         fresh.validate()?;
         crate::io::write_atomic(&config_path, serde_json::to_string_pretty(&fresh)?.as_bytes())?;
-        crate::io::write_atomic(&dir.join(CONFIG_TOML), super::config_file::to_toml(&fresh)?.as_bytes())?;
+        crate::io::write_atomic(&dir.join(CONFIG_TOML), fmaac_learn::config_file::to_toml(&fresh)?.as_bytes())?;
         crate::io::write_atomic(&dir.join(METRICS), b"")?;
         return Ok((fresh, None));
     }
@@ -189,7 +128,7 @@ pub(super) fn open(
             dir.display()
         );
     }
-    let ckpt = Checkpoint::load(&ckpt_path)?;
+    let ckpt = crate::io::read_checkpoint(&ckpt_path)?;
     if ckpt.fingerprint != cfg.fingerprint() {
         bail!("checkpoint {} belongs to a different config than {}", ckpt_path.display(), config_path.display());
     }
@@ -215,23 +154,6 @@ pub(super) fn remove_stale_temp_files(dir: &Path) {
     }
 }
 
-pub(super) fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let (mut s, mut n) = (0.0, 0usize);
-    for x in v {
-        s += x;
-        n += 1;
-    }
-    (n > 0).then(|| s / n as f64)
-}
-
-/// The policy file of `actors` after `episodes` episodes of the run.
-pub(super) fn policy_file(cfg: &TrainConfig, actors: Vec<fmaac_core::nn::Actor>, episodes: u64) -> Result<PolicyFile> {
-    let (arch, env) = (cfg.hyper.actor().clone(), cfg.env.clone());
-    let mut file = crate::io::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, actors)?;
-    file.meta.decision_period = cfg.decision_period;
-    Ok(file)
-}
-
 /// The run's bar (hidden without `opts.progress`), at `episodes` done.
 pub(super) fn progress_bar(dir: &Path, cfg: &TrainConfig, opts: &RunOptions, episodes: u64) -> ProgressBar {
     let bar = match (&opts.bars, opts.progress) {
@@ -251,38 +173,6 @@ pub(super) fn progress_bar(dir: &Path, cfg: &TrainConfig, opts: &RunOptions, epi
     bar
 }
 
-/// The log line of an episode that just ended in `env`, with the mean of
-/// `stats`, the updates made while it ran.
-pub(super) fn record(env: &fmaac_core::Env, episode: u64, progress: &Progress, stats: &[UpdateStats]) -> EpisodeRecord {
-    let m = |f: fn(&UpdateStats) -> f64| mean(stats.iter().map(f));
-    let mo = |f: fn(&UpdateStats) -> Option<f64>| mean(stats.iter().filter_map(f));
-    let em = env.metrics();
-    EpisodeRecord {
-        episode,
-        env_steps: progress.env_steps,
-        mean_episode_reward: em.mean_return(),
-        small: em.small_delivered,
-        big: em.big_delivered,
-        score: em.score() as f64,
-        movement: em.movement,
-        collisions: em.collisions,
-        updates: progress.updates,
-        critic_loss: m(|s| s.critic_loss),
-        actor_loss: m(|s| s.actor_loss),
-        policy_entropy: m(|s| s.policy_entropy),
-        attention_entropy: mo(|s| s.attention_entropy),
-        dissimilarity_nonzero: mo(|s| s.dissimilarity_nonzero),
-        wall_seconds: progress.wall_seconds,
-        alpha: mo(|s| s.alpha),
-        q_mean: mo(|s| s.q_mean),
-        target_mean: mo(|s| s.target_mean),
-        advantage_std: mo(|s| s.advantage_std),
-        reward_mean: None,
-        reward_std: None,
-        clip_fraction: mo(|s| s.clip_fraction),
-    }
-}
-
 /// What both training loops keep once a run is open: the metrics log, the
 /// bar, the recent rewards, the checkpoint schedule and this session's
 /// clock.
@@ -296,7 +186,6 @@ pub(super) struct Session<'a> {
     /// `progress.episodes / keep_checkpoints_every` at the last kept one.
     last_kept: u64,
     started: Instant,
-    base_wall: f64,
     base_steps: u64,
     /// Seconds spent in rollouts so far.
     pub rollout_seconds: f64,
@@ -320,28 +209,19 @@ impl<'a> Session<'a> {
             last_checkpoint: progress.episodes / cfg.checkpoint_every,
             last_kept: progress.episodes / cfg.keep_checkpoints_every.max(1),
             started: Instant::now(),
-            base_wall: progress.wall_seconds,
             base_steps: progress.env_steps,
             rollout_seconds: 0.0,
         })
     }
 
-    /// Brings `progress`'s wall time up to now.
-    pub fn clock(&self, progress: &mut Progress) {
-        progress.wall_seconds = self.base_wall + self.started.elapsed().as_secs_f64();
-    }
-
-    /// Ends a batch of episodes: appends their records (which join the
-    /// recent mean), counts them, moves the bar and, when due,
-    /// checkpoints `state` and rewrites the policy file with `actors`.
-    pub fn end_batch(
-        &mut self,
-        progress: &mut Progress,
-        records: &[EpisodeRecord],
-        snapshot: impl FnOnce() -> Result<(crate::learner::LearnerState, Vec<fmaac_core::nn::Actor>)>,
-    ) -> Result<()> {
+    /// Ends a batch of episodes `run` just played: appends their records
+    /// (which join the recent mean), moves the bar and, when due, writes
+    /// the run's checkpoint and rewrites its policy file.
+    pub fn end_batch(&mut self, run: &Run, batch: &BatchOutcome) -> Result<()> {
+        self.rollout_seconds += batch.rollout_seconds;
+        let progress = run.progress();
         let mut lines = String::new();
-        for rec in records {
+        for rec in &batch.records {
             self.recent.push_back(rec.mean_episode_reward);
             if self.recent.len() > 20 {
                 self.recent.pop_front();
@@ -353,10 +233,9 @@ impl<'a> Session<'a> {
             .write_all(lines.as_bytes())
             .and_then(|_| self.log.flush())
             .context("cannot append to metrics.jsonl")?;
-        progress.episodes += records.len() as u64;
 
         let rate = (progress.env_steps - self.base_steps) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
-        let recent_mean = mean(self.recent.iter().copied()).unwrap_or(0.0);
+        let recent_mean = self.recent_mean();
         self.bar.set_position(progress.episodes);
         self.bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
         let cfg = self.cfg;
@@ -364,30 +243,25 @@ impl<'a> Session<'a> {
         if keep || progress.episodes / cfg.checkpoint_every > self.last_checkpoint || progress.episodes >= cfg.episodes
         {
             self.last_checkpoint = progress.episodes / cfg.checkpoint_every;
-            let (learner, actors) = snapshot()?;
-            let ckpt = Checkpoint { progress: progress.clone(), fingerprint: cfg.fingerprint(), learner };
-            ckpt.save(&self.dir.join(CHECKPOINT))?;
+            let ckpt = run.checkpoint()?;
+            crate::io::write_checkpoint(&self.dir.join(CHECKPOINT), &ckpt)?;
             if keep {
                 self.last_kept = progress.episodes / cfg.keep_checkpoints_every;
-                ckpt.save(&kept_checkpoint(self.dir, progress.episodes))?;
+                crate::io::write_checkpoint(&kept_checkpoint(self.dir, progress.episodes), &ckpt)?;
             }
-            crate::io::write_policy(&self.dir.join(POLICY), &policy_file(cfg, actors, progress.episodes)?)?;
+            crate::io::write_policy(&self.dir.join(POLICY), &run.policy_file()?)?;
         }
         Ok(())
     }
 
     /// Closes the bar; a resumed run that had already finished (`done`)
-    /// and lost its policy file gets it back from `actors`.
-    pub fn finish(
-        self,
-        progress: &Progress,
-        done: bool,
-        actors: impl FnOnce() -> Result<Vec<fmaac_core::nn::Actor>>,
-    ) -> Result<RunSummary> {
+    /// and lost its policy file gets it back.
+    pub fn finish(self, run: &Run, done: bool) -> Result<RunSummary> {
         self.bar.finish_and_clear();
+        let progress = run.progress();
         let policy = self.dir.join(POLICY);
         if done && !policy.exists() {
-            crate::io::write_policy(&policy, &policy_file(self.cfg, actors()?, progress.episodes)?)?;
+            crate::io::write_policy(&policy, &run.policy_file()?)?;
         }
         let session_steps = progress.env_steps - self.base_steps;
         Ok(RunSummary {
@@ -397,8 +271,15 @@ impl<'a> Session<'a> {
             wall_seconds: progress.wall_seconds,
             env_steps_per_sec: session_steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9),
             rollout_seconds: self.rollout_seconds,
-            recent_mean_reward: mean(self.recent.iter().copied()).unwrap_or(0.0),
+            recent_mean_reward: self.recent_mean(),
             policy,
         })
+    }
+}
+
+impl Session<'_> {
+    /// The mean episode reward of the last (up to) 20 episodes.
+    fn recent_mean(&self) -> f64 {
+        if self.recent.is_empty() { 0.0 } else { self.recent.iter().sum::<f64>() / self.recent.len() as f64 }
     }
 }

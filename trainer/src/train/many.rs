@@ -8,9 +8,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Result, bail};
 use burn::tensor::Device;
 
-use super::config::TrainConfig;
 use super::folder::{RunOptions, RunSummary};
 use super::train;
+use fmaac_learn::TrainConfig;
 
 /// Whether a job starts its folder or continues it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -12,7 +12,7 @@
 //! The counters belong to the process: profile one run at a time.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
-use std::time::Instant;
+use web_time::Instant;
 
 use serde::Serialize;
 

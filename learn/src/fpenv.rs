@@ -26,16 +26,15 @@ pub fn flush_denormals_on_this_thread() {
 
 /// Runs `f` in a rayon pool whose threads (the calling one included, as `f`
 /// runs on one of them) flush denormals; burn's parallel kernels and the
-/// rollouts use the pool they are called from.
+/// rollouts use the pool they are called from. Without the `rayon`
+/// feature, on the calling thread.
 pub fn with_flushed_denormals<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    let pool = rayon::ThreadPoolBuilder::new().start_handler(|_| flush_denormals_on_this_thread()).build();
-    match pool {
-        Ok(pool) => pool.install(f),
-        Err(_) => {
-            flush_denormals_on_this_thread();
-            f()
-        }
+    #[cfg(feature = "rayon")]
+    if let Ok(pool) = rayon::ThreadPoolBuilder::new().start_handler(|_| flush_denormals_on_this_thread()).build() {
+        return pool.install(f);
     }
+    flush_denormals_on_this_thread();
+    f()
 }
 
 #[cfg(test)]

@@ -320,7 +320,7 @@ impl Learner for Maac {
             let mean = y.iter().map(|&v| v as f64).sum::<f64>() / y.len().max(1) as f64;
             (Tensor::<3>::from_data(TensorData::new(y, [n, b, 1]), &self.device), mean)
         };
-        let ((y, target_mean), out) = rayon::join(targets, || {
+        let ((y, target_mean), out) = crate::par::join(targets, || {
             time(Phase::CriticForward, || self.nets.critic.forward(obs.clone().autodiff(), taken.clone()))
         });
 
@@ -357,7 +357,7 @@ impl Learner for Maac {
             let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
             (logits, log_pi, sampled)
         };
-        let (critic_grad_norm, (logits, log_pi, sampled)) = rayon::join(critic_step, actor_forward);
+        let (critic_grad_norm, (logits, log_pi, sampled)) = crate::par::join(critic_step, actor_forward);
         let baseline = Span::new(Phase::Baseline);
         let judged = self.nets.critic.valid().forward(obs, sampled.clone());
         let lp_plain = log_pi.clone().inner();
@@ -428,7 +428,7 @@ mod tests {
     fn setup(hyper: MaacHyper) -> (Maac, crate::replay::ReplayBuffer, EnvConfig) {
         let cfg =
             EnvConfig { num_agents: 3, obs_scaling: ObsScaling::Scaled, episode_len: 200, ..EnvConfig::default() };
-        let buffer = crate::bench::random_replay(&cfg, 400, 1).unwrap();
+        let buffer = crate::replay::random_replay(&cfg, 400, 1).unwrap();
         let layout = ObsLayout::new(cfg.resolved_radar_slots());
         let learner = Maac::new(hyper, layout, 3, 5, &Device::flex()).unwrap();
         (learner, buffer, cfg)

@@ -424,7 +424,7 @@ const _: () = assert!(Action::COUNT <= u8::MAX as usize);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::train::rollout::Protocol;
+    use crate::rollout::Protocol;
     use fmaac_core::EnvConfig;
     use rollout::OnPolicyRollouts;
 

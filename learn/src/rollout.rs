@@ -15,7 +15,6 @@ use std::collections::VecDeque;
 use anyhow::Result;
 use fmaac_core::nn::Actor;
 use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, NeuralPolicy, Policy};
-use rayon::prelude::*;
 
 use crate::replay::ReplayBuffer;
 
@@ -263,7 +262,7 @@ impl Rollouts {
     /// over and the physics steps taken over all environments.
     pub fn step(&mut self, buffer: &mut ReplayBuffer) -> Result<(bool, u64)> {
         let protocol = self.protocol;
-        let results: Vec<Result<u32>> = self.slots.par_iter_mut().map(|s| s.decide(&protocol)).collect();
+        let results: Vec<Result<u32>> = crate::par::map_mut(&mut self.slots, |s| s.decide(&protocol));
         let mut steps = 0;
         for (s, r) in self.slots.iter_mut().zip(results) {
             steps += r? as u64;

@@ -11,7 +11,7 @@ use crate::maac::MaacHyper;
 use crate::ppo::PpoHyper;
 
 /// The learners `trainer train` runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Algo {
     /// MAAC: MLP actors, attention critic.
@@ -29,7 +29,32 @@ pub enum Algo {
     Ippo,
 }
 
+impl std::fmt::Display for Algo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Algo {
+    type Err = anyhow::Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        Self::from_name(s)
+    }
+}
+
 impl Algo {
+    /// Every learner, in the order the docs list them.
+    pub const ALL: [Algo; 6] = [Algo::Fmaac, Algo::Maac, Algo::Maddpg, Algo::Ddpg, Algo::Mappo, Algo::Ippo];
+
+    /// The learner of a name ([`Algo::name`]).
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL.iter().copied().find(|a| a.name() == name).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|a| a.name()).collect();
+            anyhow::anyhow!("{name:?} is not a learner ({})", names.join(", "))
+        })
+    }
+
     /// The name in policy files and logs.
     pub fn name(self) -> &'static str {
         match self {

@@ -12,7 +12,8 @@
 //! subtracting its mean; the sums behind both are kept as transitions come
 //! and go, so a sample costs O(batch), not O(buffer).
 
-use fmaac_core::EnvRng;
+use anyhow::Result;
+use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, Policy, RandomPolicy};
 
 /// A minibatch, agent-major: `obs[(a * batch + b) * obs_dim ..]` is agent
 /// `a`'s observation in sample `b`.
@@ -152,6 +153,30 @@ impl ReplayBuffer {
             }
         }
     }
+}
+
+/// Transitions of random play on `cfg`, to sample minibatches from.
+pub fn random_replay(cfg: &EnvConfig, transitions: usize, seed: u64) -> Result<ReplayBuffer> {
+    let mut env = Env::new(cfg.clone())?;
+    let n = cfg.num_agents;
+    let layout = *env.layout();
+    let mut buffer = ReplayBuffer::new(n, layout.len(), transitions);
+    let mut rng = EnvRng::new(seed);
+    let (mut actions, mut probs) = (vec![Action::Hover; n], vec![0.0; n * Action::COUNT]);
+    let mut episode = seed;
+    for _ in 0..transitions {
+        if env.is_done() {
+            episode += 1;
+            env.reset(episode);
+        }
+        let before = env.observations().to_vec();
+        RandomPolicy.act(&before, &layout, ActMode::Sample, &mut rng, &mut probs, &mut actions)?;
+        let indices: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
+        let s = env.step(&actions)?;
+        // The paper's MAAC discount; the benchmark times updates, not values.
+        buffer.push(&before, &indices, s.rewards, s.observations, 0.99);
+    }
+    Ok(buffer)
 }
 
 #[cfg(test)]

@@ -6,15 +6,14 @@
 //! A decision holds its actions for the protocol's decision period and
 //! sums the held steps' rewards (mixed with the team's mean, charged for
 //! collisions), exactly as the replay learners' rollouts do
-//! ([`crate::train::rollout::Protocol`]). Each environment samples with its
+//! ([`crate::rollout::Protocol`]). Each environment samples with its
 //! own random stream, so a run is the same whatever the thread count.
 
 use anyhow::Result;
 use fmaac_core::nn::Actor;
 use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, NeuralPolicy, Policy};
-use rayon::prelude::*;
 
-use crate::train::rollout::{Protocol, derive_seed, stream};
+use crate::rollout::{Protocol, derive_seed, stream};
 
 /// One segment of decisions from every environment, state-major: state
 /// `s = t * envs + e`, UAV `i`.
@@ -132,12 +131,10 @@ impl OnPolicyRollouts {
         while out.steps < steps && !self.slots.iter().all(|s| s.env.is_done()) {
             let protocol = self.protocol;
             let policy = &self.policy;
-            let results: Vec<Result<u64>> = self
-                .slots
-                .par_chunks_mut(ENVS_PER_TASK)
-                .zip(self.scratch.par_iter_mut())
-                .map(|(slots, c)| decide(slots, c, policy, &protocol, n, d))
-                .collect();
+            let results: Vec<Result<u64>> =
+                crate::par::map_chunks_mut(&mut self.slots, ENVS_PER_TASK, &mut self.scratch, |slots, c| {
+                    decide(slots, c, policy, &protocol, n, d)
+                });
             for r in results {
                 physics += r?;
             }

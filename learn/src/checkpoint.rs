@@ -2,15 +2,15 @@
 //! every optimiser state (as burn's bytes, in `U8` tensors), the run's
 //! counters and the fingerprint of its config.
 //!
-//! The file is written atomically (temporary file, fsync, rename), so a
-//! run killed while writing keeps its previous checkpoint. Random streams
+//! Whoever keeps the file writes it atomically (the trainer: temporary
+//! file, fsync, rename), so a run killed while writing keeps its previous
+//! checkpoint. Random streams
 //! are derived from the seed and the episode counter at each episode
 //! boundary, where checkpoints are taken, so the counters are the RNG
 //! state. The replay buffer is not saved (at the paper's capacity it is
 //! gigabytes): a resumed run refills it before updating again.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail};
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
@@ -49,7 +49,7 @@ struct Header {
 pub struct Checkpoint {
     /// The counters.
     pub progress: Progress,
-    /// [`crate::train::TrainConfig::fingerprint`] of the run.
+    /// [`crate::config::TrainConfig::fingerprint`] of the run.
     pub fingerprint: String,
     /// Networks and optimisers.
     pub learner: LearnerState,
@@ -137,17 +137,6 @@ impl Checkpoint {
             learner: LearnerState { modules, optimizers },
         })
     }
-
-    /// Writes the checkpoint atomically.
-    pub fn save(&self, path: &Path) -> Result<()> {
-        crate::io::write_atomic(path, &self.to_bytes()?)
-    }
-
-    /// Reads a checkpoint, naming the file in every error.
-    pub fn load(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
-        Self::from_bytes(&bytes).with_context(|| format!("checkpoint {} is not usable", path.display()))
-    }
 }
 
 #[cfg(test)]
@@ -206,7 +195,7 @@ mod tests {
     }
 
     fn fmaac_trainer_policy_bytes() -> Vec<u8> {
-        crate::init::random_policy(fmaac_core::nn::ActorArch::maac(), "maac", fmaac_core::EnvConfig::default(), 1)
+        crate::policy::random_policy(fmaac_core::nn::ActorArch::maac(), "maac", fmaac_core::EnvConfig::default(), 1)
             .unwrap()
             .to_bytes()
             .unwrap()

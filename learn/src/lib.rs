@@ -1,0 +1,36 @@
+//! # fmaac-learn
+//!
+//! The learners of fmaac as a library: F-MAAC and MAAC ([`maac`]), MADDPG
+//! and DDPG ([`ddpg`]), MAPPO and IPPO ([`ppo`]), their burn networks
+//! ([`nets`]), the replay buffer ([`replay`]), the rollouts that feed them
+//! ([`rollout`]), checkpoints ([`checkpoint`]), configs ([`config`],
+//! [`config_file`]) and a training run one batch of episodes at a time
+//! ([`run`]).
+//!
+//! It knows no command line, progress bar, plot, allocator or file
+//! system: the `trainer` binary, the web playground and the Python module
+//! drive the same [`run::Run`] and keep its files where they like. Code
+//! here never picks a device; it takes a `&Device`. Parallel work goes
+//! through [`par`]: rayon's pool with the `rayon` feature (the default),
+//! one piece after another without it, with the same results.
+
+pub mod checkpoint;
+pub mod config;
+pub mod config_file;
+pub mod ddpg;
+pub mod fpenv;
+pub mod learner;
+pub mod maac;
+pub mod nets;
+pub mod par;
+pub mod policy;
+pub mod ppo;
+pub mod profile;
+pub mod replay;
+pub mod rollout;
+pub mod run;
+pub mod stats;
+
+pub use checkpoint::{Checkpoint, Progress};
+pub use config::{Algo, Hyper, TrainConfig};
+pub use run::{EpisodeRecord, Run};
