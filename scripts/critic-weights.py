@@ -11,7 +11,7 @@ only shows that the attention is uniform.
     scripts/critic-weights.py runs/five-uav/maac-pairs-pairdrive-15k-s1/checkpoints/*.safetensors
 
 A checkpoint's critic tensors are stored as `critic/0`, `critic/1`, ...
-in the order the critic's fields visit them (trainer/src/nets/critic.rs:
+in the order the critic's fields visit them (learn/src/nets/critic.rs:
 SE weight and bias, SAE's observation weight and bias, SAE's action
 weight, then K, Q and V), so K, Q and V are `critic/5`, `critic/6` and
 `critic/7` for MAAC and F-MAAC alike. Needs only the standard library.

@@ -13,6 +13,28 @@
 //! here never picks a device; it takes a `&Device`. Parallel work goes
 //! through [`par`]: rayon's pool with the `rayon` feature (the default),
 //! one piece after another without it, with the same results.
+//!
+//! A run in memory, its files kept by the caller:
+//!
+//! ```no_run
+//! use burn::tensor::Device;
+//! use fmaac_learn::{Algo, Run, TrainConfig};
+//!
+//! let mut cfg = TrainConfig::default_protocol(Algo::Mappo);
+//! cfg.episodes = 64;
+//! let mut run = Run::new(cfg, None, &Device::flex())?;
+//! while !run.is_finished() {
+//!     for r in run.play_batch()?.records {
+//!         println!("episode {}: Score {}, {} collisions", r.episode, r.score, r.collisions);
+//!     }
+//!     let checkpoint: Vec<u8> = run.checkpoint()?.to_bytes()?; // Run::new(cfg, Some(..)) resumes
+//! #   drop(checkpoint);
+//! }
+//! // The policy file `trainer eval`, the playground and `fmaac.Policy` play.
+//! let policy: Vec<u8> = run.policy_file()?.to_bytes()?;
+//! # drop(policy);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 pub mod checkpoint;
 pub mod config;

@@ -102,10 +102,7 @@ pub struct Run {
 impl Run {
     /// Reads `config.json` and `metrics.jsonl` of `dir`.
     pub fn read(dir: &Path) -> Result<Self> {
-        let cfg_path = dir.join("config.json");
-        let text = fs::read_to_string(&cfg_path).with_context(|| format!("{} is not a run folder", dir.display()))?;
-        let config = TrainConfig::from_json(&text)
-            .with_context(|| format!("{} is not a valid run config", cfg_path.display()))?;
+        let config = crate::train::run_config(dir)?;
         let log_path = dir.join("metrics.jsonl");
         let text = fs::read_to_string(&log_path).with_context(|| format!("cannot read {}", log_path.display()))?;
         let log = text

@@ -243,3 +243,90 @@ fn record(env: &fmaac_core::Env, episode: u64, progress: &Progress, stats: &[Upd
         clip_fraction: mo(|s| s.clip_fraction),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use fmaac_core::{EnvConfig, ObsScaling};
+
+    use super::*;
+    use crate::config::{Algo, Hyper};
+
+    /// A run small enough for a debug build: 2 UAVs, 40-step episodes.
+    fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
+        let mut c = TrainConfig::paper(algo);
+        c.env = EnvConfig {
+            num_agents: 2,
+            map_size: 4,
+            num_buildings: 1,
+            episode_len: 40,
+            obs_scaling: ObsScaling::Scaled,
+            ..EnvConfig::default()
+        };
+        (c.episodes, c.envs, c.batch, c.steps_per_update, c.buffer) = (episodes, 2, 32, 20, 10_000);
+        match &mut c.hyper {
+            Hyper::Maac(h) => (h.hidden, h.heads) = (16, 2),
+            Hyper::Ddpg(h) => h.hidden = 16,
+            Hyper::Ppo(h) => (h.value_hidden, h.rollout_len, h.epochs, h.minibatches) = (16, 10, 2, 2),
+        }
+        c
+    }
+
+    /// The records without their clock, which no two runs share.
+    fn unclocked(mut records: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
+        records.iter_mut().for_each(|r| r.wall_seconds = 0.0);
+        records
+    }
+
+    fn play_all(run: &mut Run) -> Vec<EpisodeRecord> {
+        let mut all = Vec::new();
+        while !run.is_finished() {
+            all.extend(run.play_batch().unwrap().records);
+        }
+        all
+    }
+
+    /// Batches number their episodes in order, stop at the budget (the
+    /// last one short), and count the run's steps and updates.
+    #[test]
+    fn batches_cover_the_budget_in_order() {
+        let device = Device::flex();
+        for algo in [Algo::Fmaac, Algo::Mappo] {
+            let mut run = Run::new(tiny(algo, 5), None, &device).unwrap();
+            let sizes: Vec<usize> =
+                std::iter::from_fn(|| (!run.is_finished()).then(|| run.play_batch().unwrap().records.len())).collect();
+            assert_eq!(sizes, [2, 2, 1], "{}", algo.name());
+            assert!(run.play_batch().unwrap().records.is_empty(), "a finished run plays nothing");
+            let p = run.progress();
+            assert_eq!((p.episodes, p.env_steps), (5, 5 * 40), "{}", algo.name());
+            assert!(p.updates > 0, "{} updated", algo.name());
+            assert_eq!(run.policy_file().unwrap().meta.episodes, 5);
+        }
+    }
+
+    /// The same config and seed give the same records; an on-policy run
+    /// resumed from its checkpoint's bytes plays on exactly as one that
+    /// never stopped (a replay learner's buffer is not in a checkpoint, so
+    /// it refills instead).
+    #[test]
+    fn runs_repeat_and_resume_from_checkpoint_bytes() {
+        let device = Device::flex();
+        let cfg = tiny(Algo::Mappo, 6);
+        let whole = unclocked(play_all(&mut Run::new(cfg.clone(), None, &device).unwrap()));
+        assert_eq!(unclocked(play_all(&mut Run::new(cfg.clone(), None, &device).unwrap())), whole);
+
+        let mut first = Run::new(cfg.clone(), None, &device).unwrap();
+        let mut head = first.play_batch().unwrap().records;
+        head.extend(first.play_batch().unwrap().records);
+        let bytes = first.checkpoint().unwrap().to_bytes().unwrap();
+        let ckpt = Checkpoint::from_bytes(&bytes).unwrap();
+        let mut resumed = Run::new(cfg.clone(), Some(&ckpt), &device).unwrap();
+        assert_eq!(resumed.progress().episodes, 4);
+        head.extend(play_all(&mut resumed));
+        assert_eq!(unclocked(head), whole);
+
+        let mut other = cfg.clone();
+        other.seed += 1;
+        let err = Run::new(other, Some(&ckpt), &device).err().expect("another config's checkpoint");
+        assert!(format!("{err:#}").contains("another config"), "{err:#}");
+    }
+}

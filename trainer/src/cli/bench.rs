@@ -96,27 +96,33 @@ pub enum BenchCommand {
     },
 }
 
+/// Prints `b` as one JSON object with `--json`, else as `text` prints it.
+fn show<T: serde::Serialize>(json: bool, b: &T, text: impl FnOnce()) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(b)?);
+    } else {
+        text();
+    }
+    Ok(())
+}
+
 /// Runs `trainer bench`.
 pub fn run(command: BenchCommand) -> Result<()> {
     match command {
         BenchCommand::Env { steps, json, env } => {
             let cfg = env.resolve(None)?;
             let b = bench::env(&cfg, steps)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b)?);
-            } else {
+            show(json, &b, || {
                 println!(
                     "env: {} UAVs, {} steps in {:.2} s on one thread\nenv_steps_per_sec {:.0}\nuav_steps_per_sec {:.0}\nmicros_per_step {:.2}",
                     b.agents, b.steps, b.seconds, b.env_steps_per_sec, b.uav_steps_per_sec, b.micros_per_step
                 );
-            }
+            })?;
         }
         BenchCommand::Actor { arch, agents, iterations, json } => {
             let (a, name) = super::arch_of(arch);
             let b = bench::actor(a, name, agents, iterations)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b)?);
-            } else {
+            show(json, &b, || {
                 println!(
                     "actor {}: {} agents, {} multiply-adds each\nmicros_per_forward {:.2}\nbaseline_micros_per_forward {:.2}\nspeedup_vs_baseline {:.2}\nburn_micros_per_forward {:.2}\nspeedup_vs_burn {:.2}",
                     b.arch,
@@ -128,14 +134,12 @@ pub fn run(command: BenchCommand) -> Result<()> {
                     b.burn_micros_per_forward,
                     b.speedup_vs_burn
                 );
-            }
+            })?;
         }
         BenchCommand::Train { algo, baseline, episodes, profile, device, json, env } => {
             let device = super::device_of(&device)?;
             let b = bench::train(algo, baseline, &env.resolve(None)?, episodes, &device, profile)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b)?);
-            } else {
+            show(json, &b, || {
                 for r in [&b.learner, &b.baseline] {
                     println!(
                         "{}: {} episodes, {} env steps, {} updates in {:.1} s\n  env_steps_per_sec {:.0}\n  rollout_env_steps_per_sec {:.0}",
@@ -160,7 +164,7 @@ pub fn run(command: BenchCommand) -> Result<()> {
                         p.table()
                     );
                 }
-            }
+            })?;
         }
         BenchCommand::Update { algo, config, batch, updates, device, json, env } => {
             let device = super::device_of(&device)?;
@@ -171,9 +175,7 @@ pub fn run(command: BenchCommand) -> Result<()> {
                 updates,
                 &device,
             )?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&b)?);
-            } else {
+            show(json, &b, || {
                 println!(
                     "update {}: {} agents, {}-float observations, batch {}\nms_per_update {:.1}\nmin_ms {:.1}\nmax_ms {:.1}",
                     b.algo, b.agents, b.obs_dim, b.batch, b.ms_per_update, b.min_ms, b.max_ms
@@ -188,7 +190,7 @@ pub fn run(command: BenchCommand) -> Result<()> {
                 for g in &b.gemm {
                     println!("  matmul [{} x {}] x [{} x {}]: {:.1} GFLOP/s", g.m, g.k, g.k, g.n, g.gflops);
                 }
-            }
+            })?;
         }
     }
     Ok(())

@@ -173,9 +173,10 @@ pub fn run(a: &TrainArgs) -> Result<()> {
 /// A resumed run keeps its own config; one named beside `--resume` must
 /// be that config (so a job script can resume-or-start with one command).
 fn same_config(run: &Path, cfg: &TrainConfig) -> Result<()> {
-    let path = run.join("config.json");
-    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
-    if TrainConfig::from_json(&text)?.fingerprint() != cfg.fingerprint() {
+    if !train::holds_run(run) {
+        return Ok(());
+    }
+    if train::run_config(run)?.fingerprint() != cfg.fingerprint() {
         bail!(
             "{} holds a run of another config than --config/--set/--envs describe; a resumed run keeps its own: \
              resume it with --resume and --out alone (and --episodes)",

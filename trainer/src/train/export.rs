@@ -24,10 +24,7 @@ use super::folder::{CHECKPOINT, CONFIG};
 /// config.
 pub fn open_checkpoint(dir: &Path, checkpoint: Option<&Path>) -> Result<(TrainConfig, Checkpoint)> {
     let config_path = dir.join(CONFIG);
-    let text = std::fs::read_to_string(&config_path)
-        .with_context(|| format!("{} is not a run folder: cannot read {}", dir.display(), config_path.display()))?;
-    let cfg = TrainConfig::from_json(&text)
-        .with_context(|| format!("{} is not a valid run config", config_path.display()))?;
+    let cfg = super::folder::run_config(dir)?;
     cfg.validate()?;
     let latest = dir.join(CHECKPOINT);
     let path = checkpoint.unwrap_or(&latest);

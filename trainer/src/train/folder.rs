@@ -94,6 +94,20 @@ pub fn kept_checkpoints(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// Whether `dir` holds a run (its `config.json`).
+pub fn holds_run(dir: &Path) -> bool {
+    dir.join(CONFIG).exists()
+}
+
+/// The config of the run in `dir`, from its `config.json`; the error says
+/// whether the folder is no run or its config is damaged.
+pub fn run_config(dir: &Path) -> Result<TrainConfig> {
+    let path = dir.join(CONFIG);
+    let text = fs::read_to_string(&path)
+        .with_context(|| format!("{} is not a run folder: cannot read {}", dir.display(), path.display()))?;
+    TrainConfig::from_json(&text).with_context(|| format!("{} is not a valid run config", path.display()))
+}
+
 /// Opens the run folder: a fresh run writes `config.json` (refusing a
 /// folder that already holds a run); a resumed one reads it back (with a
 /// new episode budget if given) and loads the checkpoint.
@@ -114,10 +128,7 @@ pub(super) fn open(
         crate::io::write_atomic(&dir.join(METRICS), b"")?;
         return Ok((fresh, None));
     }
-    let text = fs::read_to_string(&config_path)
-        .with_context(|| format!("nothing to resume: cannot read {}", config_path.display()))?;
-    let mut cfg = TrainConfig::from_json(&text)
-        .with_context(|| format!("{} is not a valid run config", config_path.display()))?;
+    let mut cfg = run_config(dir).context("nothing to resume")?;
     if let Some(e) = episodes {
         cfg.episodes = e;
     }

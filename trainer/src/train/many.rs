@@ -40,10 +40,11 @@ pub struct Job {
 /// stopped before its first) starts again; one with another config is an
 /// error.
 fn auto_resume(dir: &Path, cfg: &TrainConfig) -> Result<bool> {
+    if !super::holds_run(dir) {
+        return Ok(false);
+    }
+    let theirs = super::run_config(dir)?;
     let config = dir.join("config.json");
-    let Ok(text) = std::fs::read_to_string(&config) else { return Ok(false) };
-    let theirs = TrainConfig::from_json(&text)
-        .map_err(|e| anyhow::anyhow!("{} is not a valid run config: {e:#}", config.display()))?;
     if theirs.fingerprint() != cfg.fingerprint() {
         bail!("{} holds a run with another config; choose another --out", dir.display());
     }

@@ -18,7 +18,7 @@ pub mod select;
 
 pub use fmaac_learn::run::{new_learner, new_ppo};
 pub use fmaac_learn::{Algo, EpisodeRecord, Hyper, TrainConfig};
-pub use folder::{RunOptions, RunSummary, kept_checkpoint, kept_checkpoints};
+pub use folder::{RunOptions, RunSummary, holds_run, kept_checkpoint, kept_checkpoints, run_config};
 
 use std::fs;
 use std::path::Path;
