@@ -32,7 +32,8 @@ pub struct Progress {
     pub env_steps: u64,
     /// Updates done.
     pub updates: u64,
-    /// Training wall time so far, over all sessions (s).
+    /// Training wall time so far, over all sessions (s): the batches' time
+    /// ([`crate::Run::play_batch`]), without a driver's pauses between them.
     pub wall_seconds: f64,
 }
 

@@ -53,7 +53,8 @@ pub struct EpisodeRecord {
     pub attention_entropy: Option<f64>,
     /// Mean fraction of non-zero dissimilarity weights (F-MAAC).
     pub dissimilarity_nonzero: Option<f64>,
-    /// Training wall time of the run so far (s).
+    /// Training wall time of the run so far (s): the time its batches took
+    /// to play and update, over all sessions.
     pub wall_seconds: f64,
     /// Mean entropy weight alpha of the episode's updates (MAAC, F-MAAC).
     #[serde(default, skip_serializing_if = "Option::is_none")]
