@@ -8,8 +8,10 @@
 //! ([`run`]).
 //!
 //! It knows no command line, progress bar, plot, allocator or file
-//! system: the `trainer` binary, the web playground and the Python module
-//! drive the same [`run::Run`] and keep its files where they like. Code
+//! system, so it builds for wasm32 and links into a Python extension: the
+//! `trainer` binary drives [`run::Run`] today, and the playground and the
+//! Python module can drive the same code and keep its files where they
+//! like. Code
 //! here never picks a device; it takes a `&Device`. Parallel work goes
 //! through [`par`]: rayon's pool with the `rayon` feature (the default),
 //! one piece after another without it, with the same results.

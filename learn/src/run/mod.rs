@@ -1,9 +1,9 @@
 //! A training run, one batch of episodes at a time: [`Run`] holds the
 //! learner, its environments and the run's counters, and
 //! [`Run::play_batch`] plays the next `envs` episodes together, updating
-//! as they go. Whoever drives it keeps the files: the trainer's run folder
-//! (`trainer train`), a Web Worker's messages, a Python callback. The same
-//! config, seed and checkpoint give the same batches whoever drives.
+//! as they go. Whoever drives it keeps the files (`trainer train`: a run
+//! folder) and decides when to pause between batches. The same config,
+//! seed and checkpoint give the same batches whoever drives.
 
 mod on_policy;
 mod replay;
