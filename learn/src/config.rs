@@ -259,6 +259,28 @@ impl TrainConfig {
         }
     }
 
+    /// A run small enough for tests in a debug build: the paper's settings
+    /// for `algo` on 2 UAVs, a 4 x 4 map with one building and 40-step
+    /// episodes, 2 environments, and 16-wide networks.
+    pub fn tiny(algo: Algo, episodes: u64) -> Self {
+        let mut c = Self::paper(algo);
+        c.env = EnvConfig {
+            num_agents: 2,
+            map_size: 4,
+            num_buildings: 1,
+            episode_len: 40,
+            obs_scaling: fmaac_core::ObsScaling::Scaled,
+            ..EnvConfig::default()
+        };
+        (c.episodes, c.envs, c.batch, c.steps_per_update, c.buffer) = (episodes, 2, 32, 20, 10_000);
+        match &mut c.hyper {
+            Hyper::Maac(h) => (h.hidden, h.heads) = (16, 2),
+            Hyper::Ddpg(h) => h.hidden = 16,
+            Hyper::Ppo(h) => (h.value_hidden, h.rollout_len, h.epochs, h.minibatches) = (16, 10, 2, 2),
+        }
+        c
+    }
+
     /// The default protocol of `trainer train` for `algo`:
     /// `configs/default.toml` (docs/results reports it).
     pub fn default_protocol(algo: Algo) -> Self {

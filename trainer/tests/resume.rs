@@ -9,33 +9,13 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use burn::tensor::Device;
-use fmaac_core::{EnvConfig, ObsScaling};
 use fmaac_trainer::io::read_checkpoint;
-use fmaac_trainer::train::{Algo, EpisodeRecord, Hyper, RunOptions, TrainConfig, new_learner, train};
+use fmaac_trainer::train::{Algo, EpisodeRecord, RunOptions, TrainConfig, new_learner, train};
 
-/// A run small enough for a debug build: 2 UAVs, 40-step episodes.
+/// A run small enough for a debug build ([`TrainConfig::tiny`]) that
+/// checkpoints every 2 episodes.
 fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
-    let mut c = TrainConfig::paper(algo);
-    c.env = EnvConfig {
-        num_agents: 2,
-        map_size: 4,
-        num_buildings: 1,
-        episode_len: 40,
-        obs_scaling: ObsScaling::Scaled,
-        ..EnvConfig::default()
-    };
-    c.episodes = episodes;
-    c.envs = 2;
-    c.batch = 32;
-    c.steps_per_update = 20;
-    c.buffer = 10_000;
-    c.checkpoint_every = 2;
-    match &mut c.hyper {
-        Hyper::Maac(h) => (h.hidden, h.heads) = (16, 2),
-        Hyper::Ddpg(h) => h.hidden = 16,
-        Hyper::Ppo(h) => (h.value_hidden, h.rollout_len, h.epochs, h.minibatches) = (16, 10, 2, 2),
-    }
-    c
+    TrainConfig { checkpoint_every: 2, ..TrainConfig::tiny(algo, episodes) }
 }
 
 fn dir(name: &str) -> PathBuf {

@@ -247,30 +247,8 @@ fn record(env: &fmaac_core::Env, episode: u64, progress: &Progress, stats: &[Upd
 
 #[cfg(test)]
 mod tests {
-    use fmaac_core::{EnvConfig, ObsScaling};
-
     use super::*;
-    use crate::config::{Algo, Hyper};
-
-    /// A run small enough for a debug build: 2 UAVs, 40-step episodes.
-    fn tiny(algo: Algo, episodes: u64) -> TrainConfig {
-        let mut c = TrainConfig::paper(algo);
-        c.env = EnvConfig {
-            num_agents: 2,
-            map_size: 4,
-            num_buildings: 1,
-            episode_len: 40,
-            obs_scaling: ObsScaling::Scaled,
-            ..EnvConfig::default()
-        };
-        (c.episodes, c.envs, c.batch, c.steps_per_update, c.buffer) = (episodes, 2, 32, 20, 10_000);
-        match &mut c.hyper {
-            Hyper::Maac(h) => (h.hidden, h.heads) = (16, 2),
-            Hyper::Ddpg(h) => h.hidden = 16,
-            Hyper::Ppo(h) => (h.value_hidden, h.rollout_len, h.epochs, h.minibatches) = (16, 10, 2, 2),
-        }
-        c
-    }
+    use crate::config::Algo;
 
     /// The records without their clock, which no two runs share.
     fn unclocked(mut records: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
@@ -292,7 +270,7 @@ mod tests {
     fn batches_cover_the_budget_in_order() {
         let device = Device::flex();
         for algo in [Algo::Fmaac, Algo::Mappo] {
-            let mut run = Run::new(tiny(algo, 5), None, &device).unwrap();
+            let mut run = Run::new(TrainConfig::tiny(algo, 5), None, &device).unwrap();
             let sizes: Vec<usize> =
                 std::iter::from_fn(|| (!run.is_finished()).then(|| run.play_batch().unwrap().records.len())).collect();
             assert_eq!(sizes, [2, 2, 1], "{}", algo.name());
@@ -311,7 +289,7 @@ mod tests {
     #[test]
     fn runs_repeat_and_resume_from_checkpoint_bytes() {
         let device = Device::flex();
-        let cfg = tiny(Algo::Mappo, 6);
+        let cfg = TrainConfig::tiny(Algo::Mappo, 6);
         let whole = unclocked(play_all(&mut Run::new(cfg.clone(), None, &device).unwrap()));
         assert_eq!(unclocked(play_all(&mut Run::new(cfg.clone(), None, &device).unwrap())), whole);
 
