@@ -50,6 +50,16 @@ impl Summary {
     }
 }
 
+/// The mean of `v`, none if it is empty.
+pub fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in v {
+        s += x;
+        n += 1;
+    }
+    (n > 0).then(|| s / n as f64)
+}
+
 /// Mean and population standard deviation (n, not n - 1) of `v`: the
 /// spread of a whole batch or sample set, where [`Summary`] estimates a
 /// population from a few seeds. (0, 0) for no values.

@@ -20,6 +20,7 @@ use web_time::Instant;
 use crate::checkpoint::{Checkpoint, Progress};
 use crate::config::TrainConfig;
 use crate::learner::UpdateStats;
+use crate::stats::mean;
 
 /// One line of `metrics.jsonl`: a finished episode, and the mean of the
 /// updates made while it ran.
@@ -201,16 +202,6 @@ pub fn policy_file(cfg: &TrainConfig, actors: Vec<Actor>, episodes: u64) -> Resu
     let mut file = crate::policy::policy_file(cfg.algo.name(), arch, env, cfg.seed, episodes, actors)?;
     file.meta.decision_period = cfg.decision_period;
     Ok(file)
-}
-
-/// The mean of `v`, none if it is empty.
-pub(crate) fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let (mut s, mut n) = (0.0, 0usize);
-    for x in v {
-        s += x;
-        n += 1;
-    }
-    (n > 0).then(|| s / n as f64)
 }
 
 /// The log line of an episode that just ended in `env`, with the mean of

@@ -11,7 +11,7 @@ use fmaac_core::nn::Actor;
 use fmaac_core::{EnvRng, ObsLayout};
 use web_time::Instant;
 
-use super::{EpisodeRecord, Played, mean, record};
+use super::{EpisodeRecord, Played, record};
 use crate::checkpoint::{Checkpoint, Progress};
 use crate::config::{Algo, Hyper, TrainConfig};
 use crate::ddpg::Ddpg;
@@ -20,6 +20,7 @@ use crate::maac::Maac;
 use crate::profile::{Phase, time};
 use crate::replay::{Batch, ReplayBuffer};
 use crate::rollout::{Rollouts, derive_seed, stream};
+use crate::stats::mean;
 
 /// Fresh networks of the run's learner, initialised from its seed.
 pub fn new_learner(cfg: &TrainConfig, device: &Device) -> Result<Box<dyn Learner>> {

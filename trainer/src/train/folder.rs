@@ -11,6 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use burn::tensor::Device;
 use fmaac_learn::run::BatchOutcome;
+use fmaac_learn::stats::mean;
 use fmaac_learn::{Checkpoint, Progress, Run, TrainConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -246,7 +247,7 @@ impl<'a> Session<'a> {
             .context("cannot append to metrics.jsonl")?;
 
         let rate = (progress.env_steps - self.base_steps) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
-        let recent_mean = self.recent_mean();
+        let recent_mean = mean(self.recent.iter().copied()).unwrap_or(0.0);
         self.bar.set_position(progress.episodes);
         self.bar.set_message(format!("{rate:.0} steps/s  reward {recent_mean:.2}"));
         let cfg = self.cfg;
@@ -282,15 +283,8 @@ impl<'a> Session<'a> {
             wall_seconds: progress.wall_seconds,
             env_steps_per_sec: session_steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9),
             rollout_seconds: self.rollout_seconds,
-            recent_mean_reward: self.recent_mean(),
+            recent_mean_reward: mean(self.recent.iter().copied()).unwrap_or(0.0),
             policy,
         })
-    }
-}
-
-impl Session<'_> {
-    /// The mean episode reward of the last (up to) 20 episodes.
-    fn recent_mean(&self) -> f64 {
-        if self.recent.is_empty() { 0.0 } else { self.recent.iter().sum::<f64>() / self.recent.len() as f64 }
     }
 }
