@@ -24,6 +24,35 @@ export const RUN = [
   { key: 'k', label: 'Decision period', min: 0, max: 50, def: 0 },
 ];
 
+// The Train panel's knobs: `key` in the link, `set` the key of the run's
+// config (`trainer train --set`) it sets, `label` on the page. A link that
+// names `train` (a learner) opens the panel with these filled in, so a
+// teacher can share a lesson's settings.
+export const TRAIN = [
+  { key: 'tuavs', set: 'env.num_agents', label: 'Training UAVs', min: 1, max: 5, def: 2 },
+  { key: 'tmap', set: 'env.map_size', label: 'Training map size', min: 2, max: 13, def: 4 },
+  { key: 'tbuildings', set: 'env.num_buildings', label: 'Training buildings', min: 0, max: 20, def: 0 },
+  { key: 'tsteps', set: 'env.episode_len', label: 'Training episode steps', min: 20, max: 3000, def: 200 },
+  { key: 'tepisodes', set: 'episodes', label: 'Training episodes', min: 1, max: 100000, def: 1500 },
+  { key: 'tseed', set: 'seed', label: 'Training seed', min: 0, max: 4294967295, def: 1 },
+  { key: 'tcollision', set: 'collision_penalty', label: 'Collision price', min: 0, max: 1000, def: 0 },
+  { key: 'tbonus', set: 'big_bonus', label: 'Big-cargo bonus', min: 0, max: 1000, def: 20 },
+  { key: 'treplay', label: 'Show the policy every', min: 1, max: 100, def: 4 },
+];
+// The learners the Train panel offers, in its order (`train` in a link).
+export const LEARNERS = ['mappo', 'ippo', 'maac', 'fmaac', 'maddpg', 'ddpg'];
+
+// The settings of a page's run, as `trainer train --set` lines: the
+// knobs' (`values` by link key, the defaults for the rest), the collision
+// price from the first episode, then `extra` (the panel's own lines, which
+// come last and so win).
+export function trainSettings(values, extra = '') {
+  const lines = TRAIN.filter((k) => k.set).map((k) => `${k.set} = ${values[k.key] ?? k.def}`);
+  lines.push('collision_penalty_from = 0', 'collision_penalty_ramp = 0');
+  const own = String(extra).split(/\r?\n|;/).map((l) => l.trim()).filter((l) => l && !l.startsWith('#'));
+  return [...lines, ...own].join('\n');
+}
+
 // Who flies (when the link names no policy: the bundled default), and who
 // flies the second pane (none: no second pane). Values: `planner`,
 // `random` or a bundled file (see `bundledFile`).
@@ -75,11 +104,20 @@ export function parseHash(hash) {
   const params = new URLSearchParams(String(hash).replace(/^#/, ''));
   const values = {};
   const problems = [];
-  const known = new Map([...WORLD, ...RUN].map((k) => [k.key, k]));
+  const known = new Map([...WORLD, ...RUN, ...TRAIN].map((k) => [k.key, k]));
   for (const [key, text] of params) {
     if (POLICY_KEYS.includes(key)) {
       if (text.trim() === '') problems.push(`${key} in the link is empty; ignored`);
       else values[key] = text.trim();
+      continue;
+    }
+    if (key === 'train') {
+      if (LEARNERS.includes(text.trim())) values.train = text.trim();
+      else problems.push(`train "${text}" in the link is none of the learners ${LEARNERS.join(', ')}; using mappo`);
+      continue;
+    }
+    if (key === 'tset') {
+      values.tset = text;
       continue;
     }
     const knob = known.get(key);
@@ -95,7 +133,8 @@ export function parseHash(hash) {
 }
 
 // The hash of a page state: { uavs, ..., seed, speed, sample, rays, policy,
-// policy2 }.
+// policy2 }, and the Train panel's { train, tuavs, ..., tset } when
+// `train` names a learner.
 // Keys keep the table's order so equal states give equal links.
 export function formatHash(state) {
   const params = new URLSearchParams();
@@ -104,6 +143,13 @@ export function formatHash(state) {
   }
   for (const key of POLICY_KEYS) {
     if (state[key]) params.set(key, state[key]);
+  }
+  if (state.train) {
+    params.set('train', state.train);
+    for (const k of TRAIN) {
+      if (state[k.key] !== undefined) params.set(k.key, String(state[k.key]));
+    }
+    if (state.tset) params.set('tset', state.tset);
   }
   return `#${params.toString()}`;
 }

@@ -6,8 +6,9 @@ import { WORLD, formatHash } from './knobs.js';
 import { $ } from './messages.js';
 
 // `page`: { state, applied }; `linkPolicy()` names the left pane's policy
-// when a link can. Returns `updateLink()`.
-export function makeLink(page, linkPolicy) {
+// when a link can; `trainValues()` gives the Train panel's settings (none
+// while it is closed). Returns `updateLink()`.
+export function makeLink(page, linkPolicy, trainValues = () => ({})) {
   const { state, applied } = page;
   // The applied world (not a knob's invalid text), the run knobs, and the
   // policies.
@@ -15,7 +16,7 @@ export function makeLink(page, linkPolicy) {
     const values = Object.fromEntries(WORLD.map((k) => [k.key, applied[k.field]]));
     Object.assign(values, { speed: Number($('speed').value), sample: $('sample').checked ? 1 : 0,
       rays: $('rays').checked ? 1 : 0, k: Number($('k').value), policy: linkPolicy(),
-      policy2: state.second ? $('policy2').value : undefined });
+      policy2: state.second ? $('policy2').value : undefined }, trainValues());
     const hash = formatHash(values);
     state.hash = hash;
     history.replaceState(null, '', hash);

@@ -2,8 +2,9 @@
 // frame. This file wires the page together; each concern has its module:
 // messages.js (errors and the knobs' world), link.js (the URL hash),
 // policies.js (who flies each pane), pilot.js (selecting and flying a UAV),
-// panel.js (the side panel), frames.js (the frame loop), scene.js (three.js)
-// and fast-forward.js (whole episodes in a worker).
+// panel.js (the side panel), frames.js (the frame loop), scene.js (three.js),
+// fast-forward.js (whole episodes in a worker) and train.js (the Train
+// panel: learning in a worker).
 
 import init, { Playground } from './pkg/fmaac_web.js';
 import * as THREE from 'three';
@@ -16,6 +17,7 @@ import { makeLink } from './link.js';
 import { makePolicies } from './policies.js';
 import { installPilot } from './pilot.js';
 import { startFrames } from './frames.js';
+import { makeTrainPanel } from './train.js';
 
 const state = { paused: false, stepOnce: false, showRays: false, selected: -1, history: [], frameMs: 0, stepMs: 0,
   renderMs: 0, frames: 0, second: null, view: null, view2: null };
@@ -62,8 +64,18 @@ async function main() {
     updateLink: () => {},
   };
   const policies = makePolicies(page);
-  page.updateLink = makeLink(page, policies.linkPolicy);
+  const train = makeTrainPanel(page);
+  page.updateLink = makeLink(page, policies.linkPolicy, train.linkValues);
   const { updateLink, restart } = page;
+  // The Train panel shows its run in the left pane: its scene, then each
+  // policy it sends, from the start of an episode.
+  page.loadPolicy = (bytes, label) => policies.loadBytes(bytes, label);
+  page.showWorld = (env) => {
+    for (const knob of WORLD) {
+      if (knob.field !== 'seed' && env[knob.field] !== undefined) knobInput(knob).value = String(env[knob.field]);
+    }
+    applyWorld();
+  };
 
   const applyWorld = () => {
     messages.link = [];
@@ -98,6 +110,7 @@ async function main() {
   $('world').addEventListener('submit', (e) => { e.preventDefault(); applyWorld(); });
   $('world').addEventListener('change', applyWorld);
   policies.install();
+  train.install(link);
   $('sample').addEventListener('change', () => {
     pg.set_sampling($('sample').checked);
     state.second?.set_sampling($('sample').checked);
@@ -181,8 +194,15 @@ async function main() {
       const r = view.renderer.domElement.getBoundingClientRect();
       return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
     },
+    // How far the map's corners reach across the left pane (under 1: all
+    // in view); the right pane shares its camera.
+    mapExtent: () => state.view?.mapExtent(),
     // The last fast-forward's episodes, as they came in.
     fastForward: () => state.fastForward ?? [],
+    // The Train panel's run: its state, episodes, training seconds, config
+    // and last evaluation.
+    training: () => ({ state: train.run.state, episodes: train.run.records.length, records: train.run.records,
+      seconds: train.run.seconds, toml: train.run.toml, evaluation: train.run.evaluation }),
     timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames,
       pixelRatio: state.quality?.ratio }),
     stepsPerSecond: (steps = 500) => {

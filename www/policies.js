@@ -174,5 +174,5 @@ export function makePolicies(page) {
     });
   };
 
-  return { linkPolicy, install };
+  return { linkPolicy, install, loadBytes };
 }

@@ -13,6 +13,9 @@ const COLOURS = {
   hub: 0x1c7ed6, uav: 0xf1f3f5, uavSmall: 0x74c0fc, uavBig: 0xff8787, ground: 0x2b3138,
 };
 const MAX_CARGO = 256;
+// The height up to which the view keeps the map's corners in frame (m):
+// about where UAVs fly.
+const FLIGHT_TOP = 3;
 
 // A 3D view of one playground in `container`. Views made with the same
 // `camera` look from the same place: side-by-side panes stay in sync.
@@ -76,6 +79,35 @@ export function makeScene(container, camera = null) {
   scene.add(ground);
   let grid = null;
 
+  // The map's corners on the ground and at the height UAVs fly, where
+  // `setMap` puts them.
+  let corners = [];
+  // The largest |x| or |y| of the map's corners on screen (-1..1 across a
+  // pane): under 1 when the whole map is in view.
+  function mapExtent() {
+    camera.updateMatrixWorld();
+    return Math.max(...corners.map((c) => {
+      const p = c.clone().project(camera);
+      return Math.max(Math.abs(p.x), Math.abs(p.y));
+    }));
+  }
+  // Frames the whole map in the pane: the camera keeps its direction and
+  // moves along it until every corner fits with a margin, so a pane half as
+  // wide (Compare with) still shows the map's edges.
+  function frame() {
+    if (shared || corners.length === 0) return;
+    const dir = camera.position.clone().sub(controls.target).normalize();
+    let [near, far] = [1, 400];
+    for (let i = 0; i < 30; i++) {
+      const d = (near + far) / 2;
+      camera.position.copy(controls.target).addScaledVector(dir, d);
+      if (mapExtent() <= 0.92) far = d;
+      else near = d;
+    }
+    camera.position.copy(controls.target).addScaledVector(dir, far);
+    controls.update();
+  }
+
   // The camera's aspect follows the first pane; panes have equal sizes.
   function resize() {
     const { clientWidth: w, clientHeight: h } = container;
@@ -83,6 +115,7 @@ export function makeScene(container, camera = null) {
     if (!shared) {
       camera.aspect = w / Math.max(h, 1);
       camera.updateProjectionMatrix();
+      frame();
     }
   }
   window.addEventListener('resize', resize);
@@ -98,9 +131,18 @@ export function makeScene(container, camera = null) {
     grid = new THREE.GridHelper(size, size, 0x3b4450, 0x3b4450);
     grid.position.set(offset, 0.002, offset);
     scene.add(grid);
+    corners = [];
+    for (const x of [-1, 1]) {
+      for (const z of [-1, 1]) {
+        for (const y of [0, FLIGHT_TOP]) corners.push(new THREE.Vector3(offset + (x * size) / 2, y, offset + (z * size) / 2));
+      }
+    }
+    controls.target.set(offset, 1, offset);
+    controls.update();
+    frame();
   }
 
-  return { renderer, scene, camera, controls, meshes, rayLines, setMap, resize };
+  return { renderer, scene, camera, controls, meshes, rayLines, setMap, resize, mapExtent };
 }
 
 // ---------------------------------------------------------------- frame copy

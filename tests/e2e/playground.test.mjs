@@ -441,3 +441,19 @@ test('the gzipped wasm is under 1 MB', async () => {
   figures.wasm_gzip_bytes = gzipSync(wasm, { level: 9 }).length;
   assert.ok(figures.wasm_gzip_bytes < 1_000_000, `${figures.wasm_gzip_bytes} bytes gzipped`);
 });
+
+test('each pane frames the whole map, alone and side by side', async () => {
+  for (const map of [4, 13, 40]) {
+    await withLink(`#map=${map}&buildings=0&speed=0`, async (other) => {
+      const alone = await other.evaluate(() => window.fmaac.mapExtent());
+      assert.ok(alone < 1 && alone > 0.8, `map ${map} alone: its corners reach ${alone.toFixed(3)} of the pane`);
+    });
+    // Half as wide: the camera moves back until the corners fit again.
+    await withLink(`#map=${map}&buildings=0&speed=0&policy2=planner`, async (other) => {
+      await other.waitForFunction(() => window.fmaac.second() !== null);
+      await other.waitForTimeout(200);
+      const side = await other.evaluate(() => window.fmaac.mapExtent());
+      assert.ok(side < 1 && side > 0.8, `map ${map} side by side: its corners reach ${side.toFixed(3)} of each pane`);
+    });
+  }
+});

@@ -7,8 +7,7 @@ use anyhow::{Context, Result, bail};
 use fmaac_core::policy_file::EvalSummary;
 use fmaac_core::sensors::Scale;
 use fmaac_core::{
-    ActMode, Action, ConstantPolicy, Env, EnvConfig, EnvRng, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile,
-    RandomPolicy,
+    ActMode, Action, ConstantPolicy, Env, EnvConfig, HeuristicPolicy, NeuralPolicy, Policy, PolicyFile, RandomPolicy,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -171,9 +170,7 @@ pub fn run_episode(
     period: u32,
 ) -> Result<EpisodeResult> {
     let mut env = Env::new(cfg.clone())?;
-    env.reset(seed);
-    let mut rng = EnvRng::new(seed ^ 0x9E37_79B9_7F4A_7C15);
-    fmaac_core::policy::play(&mut env, policy, mode, &mut rng, cfg.episode_len, period)?;
+    fmaac_core::policy::play_episode(&mut env, policy, mode, seed, period)?;
     let m = env.metrics();
     Ok(EpisodeResult {
         seed,

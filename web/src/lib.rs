@@ -22,7 +22,10 @@
 //! - probabilities, 7 per UAV, in action order.
 
 mod buffers;
+pub mod evaluate;
 pub mod scenario;
+#[cfg(feature = "train")]
+pub mod train;
 
 use fmaac_core::policy_file::PolicyFile;
 use fmaac_core::sensors::Scale;

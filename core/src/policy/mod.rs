@@ -207,6 +207,25 @@ pub fn play(
     Ok(())
 }
 
+/// Plays one whole evaluation episode in `env`: resets it from `seed` and
+/// plays `policy` for the config's `episode_len` steps, deciding every
+/// `period` steps, with the sampling stream that seed gives. Every
+/// evaluation (`trainer eval`, the playground's, the learning tests) plays
+/// episode `seed` this way, so the same policy and seed give the same
+/// metrics everywhere.
+pub fn play_episode(
+    env: &mut crate::Env,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    seed: u64,
+    period: u32,
+) -> Result<(), PlayError> {
+    env.reset(seed);
+    let mut rng = EnvRng::new(seed ^ 0x9E37_79B9_7F4A_7C15);
+    let steps = env.config().episode_len;
+    play(env, policy, mode, &mut rng, steps, period)
+}
+
 /// The action that `mode` picks from one UAV's probabilities; `None` when
 /// they are not probabilities (NaN, infinite, negative or all zero).
 pub fn choose(p: &[Real], mode: ActMode, rng: &mut EnvRng) -> Option<Action> {
