@@ -199,10 +199,12 @@ async function main() {
     mapExtent: () => state.view?.mapExtent(),
     // The last fast-forward's episodes, as they came in.
     fastForward: () => state.fastForward ?? [],
-    // The Train panel's run: its state, episodes, training seconds, config
-    // and last evaluation.
+    // The Train panel's run: its state, episodes, training seconds, its
+    // settings (`trainer train --set` lines) and config, and its last
+    // evaluation.
     training: () => ({ state: train.run.state, episodes: train.run.records.length, records: train.run.records,
-      seconds: train.run.seconds, toml: train.run.toml, evaluation: train.run.evaluation }),
+      seconds: train.run.seconds, settings: train.run.settings, toml: train.run.toml,
+      evaluation: train.run.evaluation }),
     timing: () => ({ frameMs: state.frameMs, stepMs: state.stepMs, renderMs: state.renderMs, frames: state.frames,
       pixelRatio: state.quality?.ratio }),
     stepsPerSecond: (steps = 500) => {

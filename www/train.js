@@ -130,7 +130,8 @@ export function makeTrainPanel(page) {
       buttons();
     }
     if (data.finished) {
-      stop(`done: ${run.total} episodes in ${data.finished.seconds.toFixed(1)} s of training; evaluating...`);
+      run.done = `done: ${run.total} episodes in ${data.finished.seconds.toFixed(1)} s of training`;
+      stop(`${run.done}; evaluating...`);
       worker.postMessage({ evaluate: EVAL });
     }
     if (data.evaluation) showEvaluation(data.evaluation);
@@ -140,6 +141,7 @@ export function makeTrainPanel(page) {
 
   const showEvaluation = (ev) => {
     run.evaluation = ev;
+    if (run.state === 'finished') status(run.done);
     const sum = (eps) => {
       const r = eps.map((e) => e.mean_return).sort((a, b) => a - b);
       const n = r.length;

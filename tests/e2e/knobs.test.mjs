@@ -2,7 +2,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { WORLD, bundledFile, check, formatHash, knobOfConfigError, parseHash } from '../../www/knobs.js';
+import { WORLD, bundledFile, check, formatHash, knobOfConfigError, parseHash, trainSettings } from '../../www/knobs.js';
 
 const knob = (key) => WORLD.find((k) => k.key === key);
 
@@ -51,4 +51,23 @@ test('a link may name a bundled policy by its file, its stem or its label, in an
   }
   assert.equal(bundledFile('maac', files), 'maac.safetensors');
   for (const name of ['f-maac', 'mappo', 'planner', '']) assert.equal(bundledFile(name, files), null, name);
+});
+
+test('the Train panel\'s settings travel in a link and become trainer train --set lines', () => {
+  const hash = formatHash({ uavs: 5, train: 'mappo', tseed: 3, tcollision: 20, tset: 'mappo.entropy_coef = 0.05;envs = 16' });
+  assert.equal(hash, '#uavs=5&train=mappo&tseed=3&tcollision=20&tset=mappo.entropy_coef+%3D+0.05%3Benvs+%3D+16');
+  const { values, problems } = parseHash(hash);
+  assert.deepEqual(problems, []);
+  const lines = trainSettings(values, values.tset).split('\n');
+  // The knobs (defaults where the link is silent), the price from the
+  // first episode, then the link's own lines, last so that they win.
+  assert.deepEqual(lines, ['env.num_agents = 2', 'env.map_size = 4', 'env.num_buildings = 0', 'env.episode_len = 200',
+    'episodes = 1500', 'seed = 3', 'collision_penalty = 20', 'big_bonus = 20', 'collision_penalty_from = 0',
+    'collision_penalty_ramp = 0', 'mappo.entropy_coef = 0.05', 'envs = 16']);
+  // Without `train` the panel's keys stay out of the link.
+  assert.equal(formatHash({ seed: 2, tseed: 3 }), '#seed=2');
+  const bad = parseHash('#train=ppo&tuavs=9');
+  assert.deepEqual(bad.values, {});
+  assert.match(bad.problems[0], /train "ppo" in the link is none of the learners mappo, ippo/);
+  assert.match(bad.problems[1], /Training UAVs must be a whole number from 1 to 5, not 9/);
 });

@@ -13,12 +13,15 @@ import assert from 'node:assert/strict';
 import { mkdir, readFile, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { execFileSync } from 'node:child_process';
-import { OUT, TRAINER, launch, openLink, serve } from './harness.mjs';
+import { gzipSync } from 'node:zlib';
+import { OUT, TRAINER, WWW, launch, openLink, serve } from './harness.mjs';
+import * as train from '../../www/pkg/fmaac_train.js';
 
 let server, browser, url;
 const figures = {};
 
 before(async () => {
+  await train.default({ module_or_path: await readFile(join(WWW, 'pkg/fmaac_train_bg.wasm')) });
   ({ server, url } = await serve());
   browser = await launch();
   await mkdir(OUT, { recursive: true });
@@ -47,7 +50,33 @@ const returns = (eps) => {
 const nativeEval = (policy) => JSON.parse(execFileSync(TRAINER, ['eval', '--policy', policy, '--agents', '2',
   '--map-size', '4', '--buildings', '0', '--steps', '200', '--episodes', '40', '--seed', '10000', '--json'],
 { encoding: 'utf8' })).per_episode;
+// A whole run of the Train panel's module outside any page.
+const trainInNode = (algo, settings) => {
+  const t = new train.Trainer(algo, settings);
+  while (!t.is_finished()) t.play_batch();
+  const bytes = t.policy_file();
+  t.free();
+  return bytes;
+};
 const rows = (eps) => eps.map((e) => [e.seed, e.score, e.small, e.big, e.collisions, e.mean_return]);
+
+test('a run of the module repeats itself from its settings and seed, and not from another seed', () => {
+  const small = (seed) => `env.num_agents = 2\nenv.map_size = 4\nenv.num_buildings = 0\nenv.episode_len = 50
+episodes = 64\nseed = ${seed}`;
+  const a = trainInNode('mappo', small(1));
+  assert.ok(Buffer.from(a).equals(Buffer.from(trainInNode('mappo', small(1)))));
+  assert.ok(!Buffer.from(a).equals(Buffer.from(trainInNode('mappo', small(2)))));
+  assert.throws(() => new train.Trainer('mappo', 'env.num_agents = 0'), /num_agents/);
+});
+
+test('the learners\' module is at most 1.5 MB gzipped, apart from the page\'s own', async () => {
+  const gz = async (name) => gzipSync(await readFile(join(WWW, 'pkg', name)), { level: 9 }).length;
+  figures.train_wasm_gzip_bytes = await gz('fmaac_train_bg.wasm');
+  figures.page_wasm_gzip_bytes = await gz('fmaac_web_bg.wasm');
+  assert.ok(figures.train_wasm_gzip_bytes <= 1_500_000, `${figures.train_wasm_gzip_bytes} bytes gzipped`);
+  // The page's module holds no learner: a fifth of the size or less.
+  assert.ok(figures.page_wasm_gzip_bytes * 5 < figures.train_wasm_gzip_bytes);
+});
 
 test('the page loads the learners only when the Train panel opens', async () => {
   const { page, errors } = await openLink(browser, url, '#speed=1');
@@ -131,6 +160,13 @@ test('MAPPO trained in the page beats random and constant play, and trainer eval
     assert.equal(download.suggestedFilename(), 'fmaac-page-mappo-s1-e1500.safetensors');
     const file = join(OUT, download.suggestedFilename());
     await download.saveAs(file);
+    // The same settings and seed train the same policy outside the page:
+    // the module in node, with no worker, pacing or pause.
+    const settings = await page.evaluate(() => window.fmaac.training().settings);
+    const t0 = performance.now();
+    const again = trainInNode('mappo', settings);
+    figures.node_training_seconds = (performance.now() - t0) / 1000;
+    assert.ok(Buffer.from(again).equals(await readFile(file)), 'node trained another policy from the same settings');
     assert.deepEqual(rows(nativeEval(file)), rows(ev.trained));
     assert.deepEqual(rows(nativeEval('random')), rows(ev.random));
     assert.deepEqual(rows(nativeEval('constant:down')), rows(ev.constants.down));
