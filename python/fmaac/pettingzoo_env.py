@@ -33,7 +33,8 @@ class ParallelEnv(_PettingZooParallelEnv):
     ``Discrete(7)``. Nothing ends an episode early: at ``episode_len`` every
     agent is truncated (not terminated), ``agents`` empties, and each agent's
     info holds the episode's metrics under ``"episode"`` (score, small, big,
-    movement, collisions, score_per_1000m, ...). ``state()`` is every UAV's
+    movement, collisions, score_per_1000m, ..., and the agent's own return
+    ``"r"`` and length ``"l"``, Gymnasium's names for them). ``state()`` is every UAV's
     observation concatenated, for centralised critics.
     """
 
@@ -102,7 +103,14 @@ class ParallelEnv(_PettingZooParallelEnv):
         truncations = dict.fromkeys(agents, done)
         if done:
             metrics = self._env.metrics()
-            infos = {a: {"episode": metrics} for a in agents}
+            # "r" (the agent's own return) and "l" (steps) as Gymnasium's
+            # RecordEpisodeStatistics and SB3's Monitor name them: SB3 reads
+            # them from any info's "episode" (SuperSuit's vector env).
+            returns = metrics["returns"]
+            infos = {
+                a: {"episode": {**metrics, "r": float(returns[i]), "l": int(metrics["steps"])}}
+                for i, a in enumerate(agents)
+            }
             self.agents = []
         else:
             infos = {a: {} for a in agents}

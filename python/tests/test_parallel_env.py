@@ -45,6 +45,10 @@ def test_the_time_limit_truncates_every_agent_with_the_metrics():
     for key in ("score", "small", "big", "movement", "collisions", "score_per_1000m"):
         assert key in m
     assert m["movement"] == env.env.metrics()["movement"]
+    # Each agent's own return and the length, as Gymnasium and SB3 name them.
+    returns = env.env.metrics()["returns"]
+    assert [infos[f"uav_{i}"]["episode"]["r"] for i in range(len(returns))] == returns.tolist()
+    assert m["l"] == 40
     with pytest.raises(RuntimeError, match="reset"):
         env.step({})
 
