@@ -82,7 +82,7 @@ pub use config::{ConfigError, EnvConfig, ObsScaling};
 pub use env::snapshot::SnapshotError;
 pub use env::{Env, StepError, StepResult};
 pub use event::Event;
-pub use metrics::EpisodeMetrics;
+pub use metrics::{EpisodeMetrics, EpisodeResult};
 pub use policy::{ActError, ActMode, ConstantPolicy, HeuristicPolicy, NeuralPolicy, PlayError, Policy, RandomPolicy};
 pub use policy_file::{PolicyError, PolicyFile, PolicyMeta};
 pub use rng::EnvRng;

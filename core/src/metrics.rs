@@ -28,6 +28,44 @@ pub struct EpisodeMetrics {
     pub drops: Vec<u32>,
 }
 
+/// One finished evaluation episode in a few numbers: what `trainer eval
+/// --json` lists per episode and the playground's evaluation returns.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EpisodeResult {
+    /// Environment seed of the episode.
+    pub seed: u64,
+    /// Small cargo delivered.
+    pub small: u32,
+    /// Big cargo delivered.
+    pub big: u32,
+    /// small + 1.5 big.
+    pub score: f64,
+    /// Total path length of all UAVs (m).
+    pub movement: f64,
+    /// Collision events (per UAV).
+    pub collisions: u32,
+    /// Score per 1000 m.
+    pub score_per_1000m: f64,
+    /// Mean of the per-UAV returns.
+    pub mean_return: f64,
+}
+
+impl EpisodeResult {
+    /// The result of the episode `seed` that ended with `m`.
+    pub fn of(seed: u64, m: &EpisodeMetrics) -> Self {
+        Self {
+            seed,
+            small: m.small_delivered,
+            big: m.big_delivered,
+            score: m.score() as f64,
+            movement: m.movement,
+            collisions: m.collisions,
+            score_per_1000m: m.score_per_1000m() as f64,
+            mean_return: m.mean_return(),
+        }
+    }
+}
+
 impl EpisodeMetrics {
     /// Zeroed metrics for `agents` UAVs.
     pub fn new(agents: usize) -> Self {

@@ -139,26 +139,9 @@ impl LoadedPolicy {
     }
 }
 
-/// The metrics of one evaluation episode.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct EpisodeResult {
-    /// Environment seed of the episode.
-    pub seed: u64,
-    /// Small cargo delivered.
-    pub small: u32,
-    /// Big cargo delivered.
-    pub big: u32,
-    /// small + 1.5 big.
-    pub score: f64,
-    /// Total path length of all UAVs (m).
-    pub movement: f64,
-    /// Collision events (per UAV).
-    pub collisions: u32,
-    /// Score per 1000 m.
-    pub score_per_1000m: f64,
-    /// Mean of the per-UAV returns.
-    pub mean_return: f64,
-}
+/// The metrics of one evaluation episode (core's, shared with the
+/// playground's evaluation).
+pub use fmaac_core::EpisodeResult;
 
 /// Plays one episode of `cfg.episode_len` physics steps from `seed`, the
 /// policy deciding every `period` steps.
@@ -171,17 +154,7 @@ pub fn run_episode(
 ) -> Result<EpisodeResult> {
     let mut env = Env::new(cfg.clone())?;
     fmaac_core::policy::play_episode(&mut env, policy, mode, seed, period)?;
-    let m = env.metrics();
-    Ok(EpisodeResult {
-        seed,
-        small: m.small_delivered,
-        big: m.big_delivered,
-        score: m.score() as f64,
-        movement: m.movement,
-        collisions: m.collisions,
-        score_per_1000m: m.score_per_1000m() as f64,
-        mean_return: m.mean_return(),
-    })
+    Ok(EpisodeResult::of(seed, env.metrics()))
 }
 
 /// Summaries of every metric over the episodes.

@@ -7,37 +7,20 @@
 
 use fmaac_core::policy_file::PolicyFile;
 use fmaac_core::sensors::Scale;
-use fmaac_core::{ActMode, Action, ConstantPolicy, Env, HeuristicPolicy, NeuralPolicy, Policy, RandomPolicy};
+use fmaac_core::{
+    ActMode, Action, ConstantPolicy, Env, EpisodeResult, HeuristicPolicy, NeuralPolicy, Policy, RandomPolicy,
+};
 use wasm_bindgen::prelude::*;
 
 use crate::{PlaygroundError, js_error, parse_config, refuse};
-
-/// One evaluation episode's metrics, as `trainer eval --json` names them.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct EpisodeResult {
-    /// The episode's seed.
-    pub seed: u64,
-    /// small + 1.5 big.
-    pub score: f64,
-    /// Small cargo delivered.
-    pub small: u32,
-    /// Big cargo delivered.
-    pub big: u32,
-    /// Collision events.
-    pub collisions: u32,
-    /// Distance flown by all UAVs (m).
-    pub movement: f64,
-    /// Mean per-UAV return.
-    pub mean_return: f64,
-}
 
 /// Plays `policy` on `episodes` episodes of `config_json` from seed `seed`
 /// (episode i from seed + i), greedily, under the paper's rules, as
 /// `trainer eval --seed SEED --episodes EPISODES` does. `policy` is
 /// `random`, `planner`, `constant:ACTION` (`constant:down`) or `file`,
 /// which plays the policy file `bytes` at its own decision period. Returns
-/// a JSON array of one object per episode: seed, score, small, big,
-/// collisions, movement and mean_return.
+/// a JSON array of one [`EpisodeResult`] per episode, as `trainer eval
+/// --json` lists them under `per_episode`.
 #[cfg_attr(feature = "train", wasm_bindgen)]
 pub fn evaluate(
     config_json: &str,
@@ -95,16 +78,7 @@ pub fn try_evaluate(
         };
         let s = seed.wrapping_add(i);
         fmaac_core::policy::play_episode(&mut env, p.as_mut(), ActMode::Greedy, s, period).map_err(refuse)?;
-        let m = env.metrics();
-        results.push(EpisodeResult {
-            seed: s,
-            score: m.score() as f64,
-            small: m.small_delivered,
-            big: m.big_delivered,
-            collisions: m.collisions,
-            movement: m.movement,
-            mean_return: m.mean_return(),
-        });
+        results.push(EpisodeResult::of(s, env.metrics()));
     }
     Ok(results)
 }
