@@ -19,7 +19,7 @@ const field = (k) => $('train-form').elements[k.key];
 export function makeTrainPanel(page) {
   let worker = null;
   const run = { state: 'idle', records: [], total: 0, seconds: 0, toml: '', env: null, evaluation: null,
-    algo: 'mappo', settings: '', startedAt: 0 };
+    algo: 'mappo', settings: '' };
   // The learner's default settings (train-worker.js fills them in), and
   // whether the text in the box is still exactly those.
   let defaults = '';
@@ -89,8 +89,7 @@ export function makeTrainPanel(page) {
     if (!values) return;
     run.algo = $('train-algo').value;
     run.settings = trainSettings(values, $('train-more').value);
-    Object.assign(run, { state: 'running', records: [], total: values.tepisodes, seconds: 0, evaluation: null,
-      startedAt: performance.now() });
+    Object.assign(run, { state: 'running', records: [], total: values.tepisodes, seconds: 0, evaluation: null });
     $('train-eval-out').textContent = '';
     status('loading the learners...');
     buttons();
