@@ -12,7 +12,7 @@ import assert from 'node:assert/strict';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { execFileSync } from 'node:child_process';
-import { OUT, TRAINER, WWW, launch, openLink, serve } from './harness.mjs';
+import { OUT, TRAINER, WWW, frameRate, framesUntil, launch, openLink, serve } from './harness.mjs';
 
 let server, browser, url;
 const figures = {};
@@ -30,12 +30,6 @@ after(async () => {
   server?.close();
 });
 
-// Frames per second of the page's own loop over `ms`.
-const frameRate = (page, ms) => page.evaluate((ms) => new Promise((done) => {
-  const [t0, f0] = [performance.now(), window.fmaac.timing().frames];
-  setTimeout(() => done((window.fmaac.timing().frames - f0) / ((performance.now() - t0) / 1000)), ms);
-}), ms);
-
 test('fast-forward plays episodes off the main thread with the Scores of trainer eval', async () => {
   const expected = JSON.parse(execFileSync(TRAINER, ['eval', '--policy', join(WWW, 'policies/maac.safetensors'),
     '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
@@ -49,17 +43,7 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     figures.page_fps_before_fast_forward = await frameRate(page, 2000);
     figures.pixel_ratio = await page.evaluate(() => window.fmaac.timing().pixelRatio);
     // Frames of the page's own loop while the worker plays.
-    const probe = page.evaluate(() => new Promise((done) => {
-      const t0 = performance.now();
-      const f0 = window.fmaac.timing().frames;
-      const wait = () => {
-        if (document.body.dataset.fastForward === 'done') {
-          const seconds = (performance.now() - t0) / 1000;
-          done({ seconds, fps: (window.fmaac.timing().frames - f0) / seconds });
-        } else requestAnimationFrame(wait);
-      };
-      requestAnimationFrame(wait);
-    }));
+    const probe = framesUntil(page, 'fastForward', 'done');
     await page.click('#ff-run');
     const { seconds, fps } = await probe;
     figures.fast_forward_seconds = seconds;

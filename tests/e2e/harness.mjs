@@ -52,3 +52,24 @@ export async function openLink(browser, url, hash) {
   await page.waitForSelector('body[data-policy-ready=true]', { state: 'attached', timeout: 30_000 });
   return { page, errors };
 }
+
+// Frames per second of the page's own loop over `ms`.
+export const frameRate = (page, ms) => page.evaluate((ms) => new Promise((done) => {
+  const [t0, f0] = [performance.now(), window.fmaac.timing().frames];
+  setTimeout(() => done((window.fmaac.timing().frames - f0) / ((performance.now() - t0) / 1000)), ms);
+}), ms);
+
+// Counts the page's own frames from now until the body's `data-KEY` reads
+// `value`; resolves to the seconds that took and the frames per second
+// the page drew meanwhile. Start it before the click that starts the work.
+export const framesUntil = (page, key, value) => page.evaluate(([key, value]) => new Promise((done) => {
+  const t0 = performance.now();
+  const f0 = window.fmaac.timing().frames;
+  const wait = () => {
+    if (document.body.dataset[key] === value) {
+      const seconds = (performance.now() - t0) / 1000;
+      done({ seconds, fps: (window.fmaac.timing().frames - f0) / seconds });
+    } else requestAnimationFrame(wait);
+  };
+  requestAnimationFrame(wait);
+}), [key, value]);

@@ -14,7 +14,7 @@ import { mkdir, readFile, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { execFileSync } from 'node:child_process';
 import { gzipSync } from 'node:zlib';
-import { OUT, TRAINER, WWW, launch, openLink, serve } from './harness.mjs';
+import { OUT, TRAINER, WWW, frameRate, framesUntil, launch, openLink, serve } from './harness.mjs';
 import * as train from '../../www/pkg/fmaac_train.js';
 
 let server, browser, url;
@@ -33,11 +33,6 @@ after(async () => {
   await browser?.close();
   server?.close();
 });
-
-const frameRate = (page, ms) => page.evaluate((ms) => new Promise((done) => {
-  const [t0, f0] = [performance.now(), window.fmaac.timing().frames];
-  setTimeout(() => done((window.fmaac.timing().frames - f0) / ((performance.now() - t0) / 1000)), ms);
-}), ms);
 
 // Mean and median of each episode's mean return, as learning.rs takes them.
 const returns = (eps) => {
@@ -106,17 +101,7 @@ test('MAPPO trained in the page beats random and constant play, and trainer eval
     await page.waitForFunction(() => window.fmaac.timing().frames > 30);
     await page.waitForTimeout(2000);
     figures.page_fps_before_training = await frameRate(page, 2000);
-    const probe = page.evaluate(() => new Promise((done) => {
-      const t0 = performance.now();
-      const f0 = window.fmaac.timing().frames;
-      const wait = () => {
-        if (document.body.dataset.training === 'finished') {
-          const seconds = (performance.now() - t0) / 1000;
-          done({ seconds, fps: (window.fmaac.timing().frames - f0) / seconds });
-        } else requestAnimationFrame(wait);
-      };
-      requestAnimationFrame(wait);
-    }));
+    const probe = framesUntil(page, 'training', 'finished');
     await page.click('#train-start');
     // Pause holds the run between batches; Resume goes on from there.
     await page.waitForFunction(() => window.fmaac.training().episodes >= 64);

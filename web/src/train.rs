@@ -87,11 +87,6 @@ impl Trainer {
         let run = Run::new(cfg, None, &Device::flex()).map_err(|e| refuse(format!("{e:#}")))?;
         Ok(Trainer { run })
     }
-
-    /// The run's config.
-    pub fn config(&self) -> &TrainConfig {
-        self.run.config()
-    }
 }
 
 /// The learner's own settings in the default config, one `KEY = VALUE`
