@@ -120,6 +120,34 @@ pub fn resolve_text(algo: Option<Algo>, name: &str, text: &str, set: &[String]) 
     Ok(cfg)
 }
 
+/// The text of a config: a bundled name (`default`, `paper`) or a path
+/// (`trainer train --config`, `fmaac.train(config=..)`),
+/// with the name its errors give it. A value with a `/` or a `.toml`
+/// ending is always a path.
+#[cfg(feature = "folder")]
+pub fn read(config: &str) -> Result<(String, String)> {
+    use std::path::Path;
+    let is_path = config.contains('/') || config.contains('\\') || config.ends_with(".toml");
+    if !is_path && let Some(text) = bundled_text(config) {
+        return Ok((format!("{config} (configs/{config}.toml)"), text.to_string()));
+    }
+    if !is_path && !Path::new(config).exists() {
+        let names: Vec<&str> = BUNDLED.iter().map(|(n, _)| *n).collect();
+        bail!("config {config:?} is neither a bundled config ({}) nor a file", names.join(", "));
+    }
+    let text = std::fs::read_to_string(config).with_context(|| format!("cannot read config file {config}"))?;
+    Ok((config.to_string(), text))
+}
+
+/// The config of a run: the paper's settings for the learner, the config
+/// (`read`'s name or path) over them, then each `KEY=VALUE` of `set`. The
+/// learner is `algo`, else the config's `algo`, else F-MAAC.
+#[cfg(feature = "folder")]
+pub fn resolve(algo: Option<Algo>, config: &str, set: &[String]) -> Result<TrainConfig> {
+    let (name, text) = read(config)?;
+    resolve_text(algo, &name, &text, set)
+}
+
 /// The config of `algo` in a bundled file, which the tests keep valid.
 pub fn bundled(name: &str, algo: Algo) -> TrainConfig {
     let text = bundled_text(name).expect("a bundled config's name");
@@ -433,5 +461,22 @@ mod tests {
         let c = resolve_text(Some(Algo::Fmaac), "f", text, &[]).unwrap();
         assert!(matches!(&c.hyper, Hyper::Maac(h) if h.hidden == 64));
         assert_eq!(resolve_text(None, "f", "", &[]).unwrap(), TrainConfig::paper(Algo::Fmaac));
+    }
+}
+
+#[cfg(all(test, feature = "folder"))]
+mod file_tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn names_and_paths_resolve_and_bad_ones_say_why() {
+        assert_eq!(resolve(Some(Algo::Maac), "default", &[]).unwrap(), bundled("default", Algo::Maac));
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/default.toml");
+        assert_eq!(resolve(Some(Algo::Maac), path.to_str().unwrap(), &[]).unwrap(), bundled("default", Algo::Maac));
+        let e = format!("{:#}", resolve(None, "defualt", &[]).unwrap_err());
+        assert!(e.contains("defualt") && e.contains("default, paper"), "{e}");
+        let e = format!("{:#}", resolve(None, "missing/run.toml", &[]).unwrap_err());
+        assert!(e.contains("cannot read config file missing/run.toml"), "{e}");
     }
 }

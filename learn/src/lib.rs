@@ -4,15 +4,18 @@
 //! and DDPG ([`ddpg`]), MAPPO and IPPO ([`ppo`]), their burn networks
 //! ([`nets`]), the replay buffer ([`replay`]), the rollouts that feed them
 //! ([`rollout`]), checkpoints ([`checkpoint`]), configs ([`config`],
-//! [`config_file`]) and a training run one batch of episodes at a time
-//! ([`run`]).
+//! [`config_file`]), a training run one batch of episodes at a time
+//! ([`run`]) and, with the `folder` feature, the run folder that keeps a
+//! run's files ([`folder`], [`io`]).
 //!
-//! It knows no command line, progress bar, plot, allocator or file
-//! system, so it builds for wasm32 and links into a Python extension: the
-//! `trainer` binary drives [`run::Run`] today, and the playground and the
-//! Python module can drive the same code and keep its files where they
-//! like. Code
-//! here never picks a device; it takes a `&Device`. Parallel work goes
+//! It knows no command line, progress bar, plot or allocator, and needs
+//! no file system without `folder`, so it builds for wasm32 and links
+//! into a Python extension: the playground drives [`run::Run`] and keeps
+//! its files in the page; `trainer train` and Python's `fmaac.train` both
+//! train through [`folder::train`], so they write the same folder for the
+//! same config and seed. (The workspace's plan had run folders in the
+//! trainer alone; they moved here when Python came to need them too.)
+//! Code here never picks a device; it takes a `&Device`. Parallel work goes
 //! through [`par`]: rayon's pool with the `rayon` feature (the default),
 //! one piece after another without it, with the same results.
 //!
@@ -42,7 +45,11 @@ pub mod checkpoint;
 pub mod config;
 pub mod config_file;
 pub mod ddpg;
+#[cfg(feature = "folder")]
+pub mod folder;
 pub mod fpenv;
+#[cfg(feature = "folder")]
+pub mod io;
 pub mod learner;
 pub mod maac;
 pub mod nets;

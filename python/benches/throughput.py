@@ -95,11 +95,11 @@ def main() -> None:
     pz_sps = parallel(3000, args.repeats)
     result = {
         "native_env_steps_per_sec": native_sps,
-        "vec_env_steps_per_sec": vec_sps,
-        "vec_env_threads": threads,
-        "vec_env_one_thread_steps_per_sec": vec_one,
-        "vec_env_ratio": vec_sps / (native_sps * threads),
-        "vec_env_one_thread_ratio": vec_one / native_sps,
+        "vecenv_env_steps_per_sec": vec_sps,
+        "vecenv_threads": threads,
+        "vecenv_one_thread_env_steps_per_sec": vec_one,
+        "vecenv_ratio": vec_sps / (native_sps * threads),
+        "vecenv_one_thread_ratio": vec_one / native_sps,
         "parallel_env_steps_per_sec": pz_sps,
         "build": fmaac.build_info(),
         "envs": args.envs,
@@ -114,10 +114,10 @@ def main() -> None:
         f"  ({ok(vec_sps >= 1e6)}: 1,000,000)"
     )
     print(
-        f"  ratio to native x {threads} threads:               {result['vec_env_ratio']:12.2f}"
-        f"  ({ok(result['vec_env_ratio'] >= 0.7)}: 0.70)"
+        f"  ratio to native x {threads} threads:               {result['vecenv_ratio']:12.2f}"
+        f"  ({ok(result['vecenv_ratio'] >= 0.7)}: 0.70)"
     )
-    print(f"VecEnv, 1 thread:                           {vec_one:12,.0f} env steps/s  (ratio {result['vec_env_one_thread_ratio']:.2f})")
+    print(f"VecEnv, 1 thread:                           {vec_one:12,.0f} env steps/s  (ratio {result['vecenv_one_thread_ratio']:.2f})")
     print(f"parallel_env() (PettingZoo dicts):          {pz_sps:12,.0f} env steps/s  ({ok(pz_sps >= 3e4)}: 30,000)")
     print(f"build: {result['build']}")
 

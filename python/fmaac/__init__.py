@@ -5,7 +5,10 @@
   NumPy arrays ``(E, N, D)`` written in place, Gymnasium's next-step autoreset.
 - :class:`Env` - one environment, arrays in and out.
 - :class:`Policy` - a policy file written by ``trainer`` (``Policy.load``),
-  :class:`PlannerPolicy` (the scripted planner) and :class:`RandomPolicy`.
+  :class:`PlannerPolicy` (the scripted planner) and :class:`RandomPolicy`;
+  ``Policy.evaluate`` plays the paper's evaluation as ``trainer eval`` does.
+- :func:`train` - trains with the Rust learners (F-MAAC, MAAC, MADDPG, DDPG,
+  MAPPO, IPPO) into a run folder, exactly as ``trainer train`` does.
 
 Errors on bad input are :class:`ConfigError`, :class:`PolicyFileError` and
 :class:`SnapshotError` (all ``ValueError``), or ``ValueError`` for wrong
@@ -25,6 +28,7 @@ from fmaac._fmaac import (
     build_info,
 )
 from fmaac.pettingzoo_env import ParallelEnv, parallel_env
+from fmaac.training import config_toml, train
 from fmaac.vector import VecEnv
 
 #: The planner's name in earlier versions, kept so their code runs.
@@ -48,5 +52,7 @@ __all__ = [
     "SnapshotError",
     "VecEnv",
     "build_info",
+    "config_toml",
     "parallel_env",
+    "train",
 ]

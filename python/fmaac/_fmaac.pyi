@@ -1,7 +1,7 @@
 """Type stubs of the Rust extension `fmaac._fmaac` (see python/src/)."""
 
 from os import PathLike
-from typing import Any, Optional, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -19,6 +19,27 @@ class SnapshotError(ValueError):
 
 def build_info() -> dict[str, Any]:
     """version, avx2, fma, target_arch, debug_assertions of this build."""
+
+def resolve_config(
+    algo: Optional[str] = None,
+    config: str = "default",
+    set: list[str] = ...,
+    seed: Optional[int] = None,
+    episodes: Optional[int] = None,
+) -> str:
+    """The resolved config of a run as TOML (`trainer train --print-config`)."""
+
+def train(
+    out: Optional[str] = None,
+    algo: Optional[str] = None,
+    config: str = "default",
+    set: list[str] = ...,
+    seed: Optional[int] = None,
+    episodes: Optional[int] = None,
+    resume: bool = False,
+    callback: Optional[Callable[[str], Any]] = None,
+) -> dict[str, Any]:
+    """Trains a run in a run folder as `trainer train` does; see fmaac.train."""
 
 class Env:
     """One environment: reset(seed), then step(actions) until done."""
@@ -98,6 +119,15 @@ class Policy:
     def probs(self, obs: npt.ArrayLike) -> npt.NDArray[np.float32]: ...
     def seed(self, seed: int) -> None: ...
     def env_config(self, config: Optional[dict[str, Any]] = None, **overrides: Any) -> dict[str, Any]: ...
+    def evaluate(
+        self,
+        episodes: int = 100,
+        steps: int = 3000,
+        seed: int = 0,
+        greedy: bool = True,
+        config: Optional[dict[str, Any]] = None,
+        **overrides: Any,
+    ) -> list[dict[str, Any]]: ...
     @property
     def decision_period(self) -> int: ...
     @property

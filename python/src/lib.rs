@@ -1,10 +1,11 @@
 //! `fmaac._fmaac`: the environment, a batched environment and the policies
-//! of `fmaac-core`, for Python.
+//! of `fmaac-core`, and the learners of `fmaac-learn`, for Python.
 //!
 //! The PettingZoo and Gymnasium adapters are plain Python in
 //! `python/fmaac/`; this module holds what must be fast or exact: stepping
 //! (with the GIL released), the observation bounds, the top-down picture,
-//! and policy files read by the same code the trainer and the browser use.
+//! policy files read by the same code the trainer and the browser use,
+//! and training runs written by the same code as `trainer train`'s.
 //! Every error on user input is a Python exception; nothing here panics on
 //! it.
 
@@ -14,6 +15,7 @@ mod convert;
 mod env;
 mod policy;
 mod render;
+mod train;
 mod vec_env;
 
 use pyo3::prelude::*;
@@ -60,6 +62,8 @@ mod _fmaac {
     use crate::env::Env;
     #[pymodule_export]
     use crate::policy::{PlannerPolicy, Policy, RandomPolicy};
+    #[pymodule_export]
+    use crate::train::{resolve_config, train};
     #[pymodule_export]
     use crate::vec_env::VecEnv;
     #[pymodule_export]

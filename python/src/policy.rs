@@ -148,6 +148,48 @@ impl Policy {
         config::to_py(py, &cfg)
     }
 
+    /// Plays whole episodes as `trainer eval --policy FILE` does: episode i
+    /// from seed `seed + i`, `steps` physics steps, greedily (or sampled),
+    /// at the file's decision period, on `config` (a dict, or the defaults)
+    /// under the paper's rules, adapted to these actors. Returns one dict
+    /// per episode with the keys of `trainer eval --json`'s `per_episode`
+    /// (seed, small, big, score, movement, collisions, score_per_1000m,
+    /// mean_return). The episodes run on every core with the GIL released.
+    #[pyo3(signature = (episodes = 100, steps = 3000, seed = 0, greedy = true, config = None, **overrides))]
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        episodes: u64,
+        steps: u32,
+        seed: u64,
+        greedy: bool,
+        config: Option<&Bound<'py, PyAny>>,
+        overrides: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        use rayon::prelude::*;
+        let base = fmaac_core::EnvConfig { episode_len: steps, ..config::from_py(config, overrides)?.paper_rules() };
+        let cfg = self.file.adapt_env(base);
+        cfg.validate().map_err(|e| crate::ConfigError::new_err(e.to_string()))?;
+        self.file.check_env(&cfg).map_err(|e| PolicyFileError::new_err(e.to_string()))?;
+        let (actors, period) = (&self.file.actors, self.file.meta.decision_period);
+        let results: Result<Vec<fmaac_core::EpisodeResult>, String> = py.detach(|| {
+            (0..episodes)
+                .into_par_iter()
+                .map(|i| {
+                    let seed = seed.wrapping_add(i);
+                    let mut env = fmaac_core::Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+                    let mut policy = fmaac_core::NeuralPolicy::new(actors.clone());
+                    fmaac_core::policy::play_episode(&mut env, &mut policy, mode(greedy), seed, period)
+                        .map_err(|e| e.to_string())?;
+                    Ok(fmaac_core::EpisodeResult::of(seed, env.metrics()))
+                })
+                .collect()
+        });
+        let v = serde_json::to_value(results.map_err(convert::value_error)?).map_err(convert::value_error)?;
+        convert::json_to_py(py, &v)
+    }
+
     /// Physics steps per decision: query the policy at steps 0, k, 2k, ...
     /// and hold its actions in between, as it was trained.
     #[getter]

@@ -102,3 +102,21 @@ def test_the_command_runs_an_experiment_that_trainer_experiment_then_compares(lo
     report = json.loads((out / "compare.json").read_text())
     assert report, "trainer experiment compared the runs"
     assert (out / "table.md").exists() and (out / "rewards.png").exists()
+
+
+def test_without_a_trainer_binary_trials_train_in_process(local_ray, trainer, tmp_path):
+    # The same trial trained by fmaac.train in Tune's worker and by
+    # `trainer train` gives the same log, reported to Tune once per episode.
+    trials = sweep_trials({"base": {**SMALL, "episodes": 4, "seed": 5}})
+    inproc = run_trials(trials, tmp_path / "inproc", None, poll=0.2, verbose=0)
+    native = run_trials(trials, tmp_path / "native", os.environ["FMAAC_TRAINER"], poll=0.2, verbose=0)
+    assert not inproc.errors and not native.errors
+    (r,) = inproc
+    run = pathlib.Path(r.config["trial"]["run_dir"])
+    assert not (run / "trainer.log").exists(), "no trainer process ran"
+    logged = read_episodes(run)
+    episodes, rewards = tune_episodes(r)
+    assert episodes == [e["episode"] for e in logged] == [1, 2, 3, 4]
+    assert rewards == [e["mean_episode_reward"] for e in logged]
+    clockless = lambda rows: [{k: v for k, v in e.items() if k != "wall_seconds"} for e in rows]  # noqa: E731
+    assert clockless(logged) == clockless(read_episodes(tmp_path / "native" / trials[0].name))

@@ -12,7 +12,7 @@ pub mod diagnose;
 pub mod env_args;
 pub mod eval;
 pub mod experiment;
-pub mod io;
+pub use fmaac_learn::io;
 pub mod plot;
 pub mod roofline;
 pub mod summarize;

@@ -3,10 +3,13 @@
     python -m fmaac.tune fig9 --address auto --seeds 1,2,3 --episodes 2000
     python -m fmaac.tune --sweep sweep.json --address auto --asha
 
-Every (learner, seed) or sweep point is a Tune trial running one ``trainer
-train``; afterwards ``trainer experiment`` (for fig9, fig10, table7) or
-``trainer compare`` (for a sweep) draws the curves and evaluates the
-policies over the finished run folders, exactly as on one machine.
+Every (learner, seed) or sweep point is a Tune trial: :func:`fmaac.train`
+in the trial's worker, or one ``trainer train`` process when a ``trainer``
+binary is at hand (``--trainer``, ``$FMAAC_TRAINER``, PATH). Afterwards
+``trainer experiment`` (for fig9, fig10, table7) or ``trainer compare``
+(for a sweep) draws the curves and evaluates the policies over the
+finished run folders, exactly as on one machine; without the binary the
+command to run is printed instead.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ def parser() -> argparse.ArgumentParser:
         "what", nargs="?", choices=[*EXPERIMENTS, "sweep"], help="a paper experiment, or `sweep` (implied by --sweep FILE)"
     )
     p.add_argument("--address", help="Ray cluster address (`auto` to join the running cluster) [default: start a local Ray]")
-    p.add_argument("--trainer", help="the trainer binary [default: $FMAAC_TRAINER, or `trainer` on PATH]")
+    p.add_argument("--trainer", help="the trainer binary [default: $FMAAC_TRAINER, or `trainer` on PATH; none: train in-process]")
     p.add_argument("--out", type=pathlib.Path, help="run folders and results [default: runs/<what>]; on a cluster, a shared folder")
     p.add_argument("--storage", type=pathlib.Path, help="Tune's storage path [default: <out>/tune]")
     p.add_argument("--cpus-per-trial", type=float, default=1.0)
@@ -67,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
             p.error("name an experiment (fig9, fig10, table7) or give --sweep FILE")
         args.what = "sweep"
     try:
-        trainer = find_trainer(args.trainer)
+        trainer = find_trainer(args.trainer, required=False)
         out = (args.out or pathlib.Path("runs") / args.what).resolve()
         if args.what == "sweep":
             if not args.sweep:
@@ -108,6 +111,11 @@ def main(argv: list[str] | None = None) -> int:
         episodes = trials[0].episodes
         cmd = [trainer, "experiment", args.what, "--out", str(out), "--seeds", ",".join(map(str, args.seeds)),
                "--episodes", str(episodes), "--envs", str(args.envs), "--episode-len", str(args.episode_len), *eval_flags]
+    if trainer is None:
+        cmd[0] = "trainer"
+        print("no trainer binary to compare the runs with (cargo build --release --bin trainer); then run:")
+        print("$", " ".join(cmd))
+        return 0
     print("$", " ".join(cmd))
     return subprocess.run(cmd).returncode
 

@@ -11,7 +11,7 @@ from fmaac.tune.trainable import trainable
 def run_trials(
     trials: list[Trial],
     runs: str | pathlib.Path,
-    trainer: str,
+    trainer: str | None = None,
     *,
     name: str = "fmaac",
     storage: str | pathlib.Path | None = None,
@@ -23,9 +23,11 @@ def run_trials(
     poll: float = 1.0,
     verbose: int = 1,
 ):
-    """Runs every trial as one ``trainer train`` process on the Ray instance
-    this process is connected to (``ray.init`` first, e.g. with
-    ``address="auto"``), and returns Tune's ``ResultGrid``.
+    """Runs every trial on the Ray instance this process is connected to
+    (``ray.init`` first, e.g. with ``address="auto"``) and returns Tune's
+    ``ResultGrid``. Each trial trains with :func:`fmaac.train` in its
+    worker process, or as one ``trainer train`` process with ``trainer``
+    (the binary's path).
 
     ``runs`` is where the run folders go: on a cluster, a folder every node
     sees (NFS or similar), so a trial restarted on another node finds its

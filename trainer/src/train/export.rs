@@ -17,14 +17,14 @@ use fmaac_core::PolicyFile;
 use fmaac_learn::run::{new_learner, new_ppo, policy_file};
 use fmaac_learn::{Checkpoint, TrainConfig};
 
-use super::folder::{CHECKPOINT, CONFIG};
+use fmaac_learn::folder::{CHECKPOINT, CONFIG};
 
 /// The run folder's config and a checkpoint of it (`checkpoint`, or the
 /// latest when `None`), refused when the checkpoint belongs to another
 /// config.
 pub fn open_checkpoint(dir: &Path, checkpoint: Option<&Path>) -> Result<(TrainConfig, Checkpoint)> {
     let config_path = dir.join(CONFIG);
-    let cfg = super::folder::run_config(dir)?;
+    let cfg = super::run_config(dir)?;
     cfg.validate()?;
     let latest = dir.join(CHECKPOINT);
     let path = checkpoint.unwrap_or(&latest);

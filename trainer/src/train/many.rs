@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Result, bail};
 use burn::tensor::Device;
 
-use super::folder::{RunOptions, RunSummary};
 use super::train;
+use super::{RunOptions, RunSummary};
 use fmaac_learn::TrainConfig;
 
 /// Whether a job starts its folder or continues it.

@@ -20,8 +20,8 @@ use fmaac_core::{ActMode, EnvConfig, PolicyFile};
 use serde::Serialize;
 
 use super::export::policy_of;
-use super::folder::{CHECKPOINT, kept_checkpoints};
 use crate::eval::{self, LoadedPolicy};
+use fmaac_learn::folder::{CHECKPOINT, kept_checkpoints};
 
 /// The first validation seed: a million, far from the paper's 0-99 and
 /// from the seeds training episodes use.

@@ -1,12 +1,13 @@
-//! File input and output: atomic writes and policy files.
+//! Files of a run folder: atomic writes, policy files and checkpoints
+//! (feature `folder`).
 
 use std::fs;
 use std::io::Write;
 use std::path::Path;
 
+use crate::Checkpoint;
 use anyhow::{Context, Result};
 use fmaac_core::PolicyFile;
-use fmaac_learn::Checkpoint;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder,
 /// flushed to disk, then renamed over `path`. A crash leaves either the old
