@@ -5,7 +5,6 @@ use std::time::Instant;
 use anyhow::Result;
 use fmaac_core::{ActMode, Action, Env, EnvConfig, EnvRng, Policy, RandomPolicy};
 use serde::Serialize;
-use fmaac_learn::maac::{Kernels, MaacHyper};
 
 /// Result of `trainer bench env`.
 #[derive(Clone, Debug, Serialize)]
@@ -240,25 +239,6 @@ pub struct UpdateBench {
     pub fraction_of_peak: Option<f64>,
     /// Every size of the matrix-product micro-benchmark.
     pub gemm: Vec<crate::roofline::GemmRate>,
-    /// The median update on the reference path (`kernels = "burn"`),
-    /// timed in the same run, when the learner runs the fast one.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reference_ms_per_update: Option<f64>,
-    /// `reference_ms_per_update / ms_per_update`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub speedup_vs_reference: Option<f64>,
-}
-
-/// The same run on the reference path (`kernels = "burn"`), if `run` is
-/// an attention-critic learner on the fast one.
-pub fn reference_of(run: &crate::train::TrainConfig) -> Option<crate::train::TrainConfig> {
-    match &run.hyper {
-        crate::train::Hyper::Maac(h) if h.kernels == Kernels::Fast => Some(crate::train::TrainConfig {
-            hyper: crate::train::Hyper::Maac(MaacHyper { kernels: Kernels::Burn, ..h.clone() }),
-            ..run.clone()
-        }),
-        _ => None,
-    }
 }
 
 /// Times `updates` updates of the learner of `run` (its hyperparameters;
@@ -278,24 +258,19 @@ pub fn update(
         let layout = fmaac_core::ObsLayout::new(cfg.resolved_radar_slots());
         let run = crate::train::TrainConfig { env: cfg.clone(), seed: 3, ..run.clone() };
         let algo = run.algo;
-        // Milliseconds per update of `run`'s learner, after two of warm-up.
-        let time_updates = |run: &crate::train::TrainConfig| -> Result<fmaac_learn::stats::Summary> {
-            let mut learner = crate::train::new_learner(run, device)?;
-            let mut rng = EnvRng::new(11);
-            let mut b = fmaac_learn::replay::Batch::default();
-            let mut times = Vec::with_capacity(updates);
-            for k in 0..updates + 2 {
-                buffer.sample(batch, true, &mut rng, &mut b);
-                let start = Instant::now();
-                std::hint::black_box(learner.update(&b, &mut rng));
-                if k >= 2 {
-                    times.push(start.elapsed().as_secs_f64() * 1e3);
-                }
+        let mut learner = crate::train::new_learner(&run, device)?;
+        let mut rng = EnvRng::new(11);
+        let mut b = fmaac_learn::replay::Batch::default();
+        let mut times = Vec::with_capacity(updates);
+        for k in 0..updates + 2 {
+            buffer.sample(batch, true, &mut rng, &mut b);
+            let start = Instant::now();
+            std::hint::black_box(learner.update(&b, &mut rng));
+            if k >= 2 {
+                times.push(start.elapsed().as_secs_f64() * 1e3);
             }
-            Ok(fmaac_learn::stats::Summary::of(&times))
-        };
-        let s = time_updates(&run)?;
-        let reference = reference_of(&run).map(|r| time_updates(&r)).transpose()?.map(|r| r.median);
+        }
+        let s = fmaac_learn::stats::Summary::of(&times);
         let flops = match &run.hyper {
             crate::train::Hyper::Maac(h) => Some(crate::roofline::maac_update_flops(h, &layout, cfg.num_agents, batch)),
             _ => None,
@@ -317,8 +292,6 @@ pub fn update(
             peak_gflops,
             fraction_of_peak: gflops.map(|g| g / peak_gflops.max(1e-9)),
             gemm,
-            reference_ms_per_update: reference,
-            speedup_vs_reference: reference.map(|r| r / s.median.max(1e-9)),
         })
     })
 }
@@ -328,9 +301,6 @@ pub fn update(
 pub struct TrainRate {
     /// The learner.
     pub algo: String,
-    /// Its critic's kernels (`fast` or `burn`; MAAC and F-MAAC only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub kernels: Option<String>,
     /// Episodes trained.
     pub episodes: u64,
     /// Environment steps over all environments.
@@ -355,16 +325,6 @@ pub struct TrainBench {
     pub learner: TrainRate,
     /// The baseline, trained the same number of episodes.
     pub baseline: TrainRate,
-    /// The learner on the reference path (`kernels = "burn"`), when it
-    /// runs the fast one, trained the same episodes.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reference: Option<TrainRate>,
-    /// `reference.env_steps_per_sec`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reference_env_steps_per_sec: Option<f64>,
-    /// `learner.env_steps_per_sec / reference_env_steps_per_sec`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub speedup_vs_reference: Option<f64>,
     /// `learner.env_steps_per_sec / baseline.env_steps_per_sec`.
     pub speedup_vs_baseline: f64,
     /// The same ratio for the rollout phase alone.
@@ -385,13 +345,8 @@ pub fn train_rate(cfg: &crate::train::TrainConfig, device: &burn::tensor::Device
     let seconds = start.elapsed().as_secs_f64();
     std::fs::remove_dir_all(&dir).ok();
     let run = run?;
-    let kernels = match &cfg.hyper {
-        crate::train::Hyper::Maac(h) => Some(if h.kernels == Kernels::Fast { "fast" } else { "burn" }.to_string()),
-        _ => None,
-    };
     Ok(TrainRate {
         algo: cfg.algo.name().into(),
-        kernels,
         episodes: run.episodes,
         env_steps: run.env_steps,
         updates: run.updates,
@@ -404,8 +359,7 @@ pub fn train_rate(cfg: &crate::train::TrainConfig, device: &burn::tensor::Device
 /// `learner` and `baseline` each trained `episodes` episodes of the
 /// default protocol (`configs/default.toml`: its decision
 /// period, environments, update cadence and batch) on `env`, one after the
-/// other, and the learner again on the reference path when it runs the
-/// fast one; with `profile`, the learner's run is profiled
+/// other; with `profile`, the learner's run is profiled
 /// ([`fmaac_learn::profile`]).
 pub fn train(
     learner: crate::train::Algo,
@@ -423,19 +377,13 @@ pub fn train(
         c.checkpoint_every = episodes.max(1);
         c
     };
-    let learner_algo = learner;
     fmaac_learn::profile::start(profile);
     let learner = train_rate(&config(learner), device);
     let profile = learner.as_ref().ok().filter(|_| profile).map(|r| fmaac_learn::profile::report(r.seconds));
     fmaac_learn::profile::start(false);
     let learner = learner?;
-    let reference = reference_of(&config(learner_algo)).map(|r| train_rate(&r, device)).transpose()?;
     let baseline = train_rate(&config(baseline), device)?;
-    let reference_env_steps_per_sec = reference.as_ref().map(|r| r.env_steps_per_sec);
     Ok(TrainBench {
-        speedup_vs_reference: reference_env_steps_per_sec.map(|r| learner.env_steps_per_sec / r.max(1e-9)),
-        reference_env_steps_per_sec,
-        reference,
         profile,
         speedup_vs_baseline: learner.env_steps_per_sec / baseline.env_steps_per_sec.max(1e-9),
         rollout_speedup_vs_baseline: learner.rollout_env_steps_per_sec / baseline.rollout_env_steps_per_sec.max(1e-9),

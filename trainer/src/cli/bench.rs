@@ -140,11 +140,10 @@ pub fn run(command: BenchCommand) -> Result<()> {
             let device = super::device_of(&device)?;
             let b = bench::train(algo, baseline, &env.resolve(None)?, episodes, &device, profile)?;
             show(json, &b, || {
-                for r in [Some(&b.learner), b.reference.as_ref(), Some(&b.baseline)].into_iter().flatten() {
+                for r in [&b.learner, &b.baseline] {
                     println!(
-                        "{}{}: {} episodes, {} env steps, {} updates in {:.1} s\n  env_steps_per_sec {:.0}\n  rollout_env_steps_per_sec {:.0}",
+                        "{}: {} episodes, {} env steps, {} updates in {:.1} s\n  env_steps_per_sec {:.0}\n  rollout_env_steps_per_sec {:.0}",
                         r.algo,
-                        r.kernels.as_ref().map(|k| format!(" (kernels {k})")).unwrap_or_default(),
                         r.episodes,
                         r.env_steps,
                         r.updates,
@@ -152,9 +151,6 @@ pub fn run(command: BenchCommand) -> Result<()> {
                         r.env_steps_per_sec,
                         r.rollout_env_steps_per_sec
                     );
-                }
-                if let Some(r) = b.speedup_vs_reference {
-                    println!("speedup_vs_reference {r:.2} (the same learner with kernels = \"burn\")");
                 }
                 println!(
                     "speedup_vs_baseline {:.2}\nrollout_speedup_vs_baseline {:.2}",
@@ -190,9 +186,6 @@ pub fn run(command: BenchCommand) -> Result<()> {
                         f / 1e9,
                         b.peak_gflops
                     );
-                }
-                if let (Some(r), Some(x)) = (b.reference_ms_per_update, b.speedup_vs_reference) {
-                    println!("reference_ms_per_update {r:.1} (kernels = \"burn\")\nspeedup_vs_reference {x:.2}");
                 }
                 for g in &b.gemm {
                     println!("  matmul [{} x {}] x [{} x {}]: {:.1} GFLOP/s", g.m, g.k, g.k, g.n, g.gflops);

@@ -35,8 +35,6 @@ use burn::tensor::{Device, Tensor, TensorData};
 use fmaac_core::nn::ActorArch;
 use fmaac_core::{Action, EnvRng, ObsLayout};
 
-mod fast;
-
 use crate::learner::{ActorCritic, Learner, LearnerState, UpdateStats};
 use crate::nets::actor::ActorBank;
 use crate::nets::advantage::advantage;
@@ -92,31 +90,6 @@ pub struct MaacHyper {
     /// reward_scale`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_entropy: Option<f64>,
-    /// Which code runs the critic's passes: `fast` (the hand-written
-    /// shared critic, [`crate::nets::fast`], where it applies: a shared
-    /// critic of 2+ agents) or `burn` (autodiff, the reference). The two
-    /// compute the same function; their sums run in other orders, so runs
-    /// differ in the last bits. A config that does not say (a run folder
-    /// written before the fast path) means `burn`, as it was trained.
-    #[serde(default, skip_serializing_if = "Kernels::is_burn")]
-    pub kernels: Kernels,
-}
-
-/// Which code runs the attention critic's forward and backward passes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Kernels {
-    /// burn's autodiff: the reference.
-    #[default]
-    Burn,
-    /// The hand-written passes of [`crate::nets::fast::critic`].
-    Fast,
-}
-
-impl Kernels {
-    fn is_burn(&self) -> bool {
-        *self == Self::Burn
-    }
 }
 
 impl MaacHyper {
@@ -139,7 +112,6 @@ impl MaacHyper {
             actor_clip: 0.5,
             shared: false,
             target_entropy: None,
-            kernels: Kernels::Fast,
         }
     }
 
@@ -198,9 +170,6 @@ pub struct Maac {
     nets: ActorCritic<AttentionCritic>,
     /// The learned entropy weight and its Adam, with `target_entropy`.
     temperature: Option<(Temperature, ModuleOptimizer)>,
-    /// The fast path's buffers, with `kernels = "fast"` and a critic it
-    /// covers.
-    fast: Option<fast::FastCritic>,
 }
 
 /// The checkpoint name of the learned temperature and its optimiser.
@@ -257,10 +226,6 @@ impl Maac {
         let temperature = hyper.target_entropy.map(|_| {
             (Temperature::new(1.0 / hyper.reward_scale, &device), AdamConfig::new().with_epsilon(1e-8).init())
         });
-        let fast = match hyper.kernels {
-            Kernels::Fast => critic.fast_shape().map(fast::FastCritic::new),
-            Kernels::Burn => None,
-        };
         Ok(Self {
             obs_dim: layout.len(),
             hyper,
@@ -268,7 +233,6 @@ impl Maac {
             device,
             nets: ActorCritic::new(actors, critic, actor_optim, critic_optim),
             temperature,
-            fast,
         })
     }
 
@@ -326,149 +290,11 @@ impl Learner for Maac {
 
     /// One update on `batch` (see the module docs).
     fn update(&mut self, batch: &Batch, rng: &mut EnvRng) -> UpdateStats {
-        let (n, b) = (self.agents, batch.size);
+        let (n, b, d) = (self.agents, batch.size, self.obs_dim);
         let alpha = match &self.temperature {
             Some((t, _)) => t.alpha(),
             None => 1.0 / self.hyper.reward_scale,
         };
-        let half = if self.fast.is_some() {
-            self.fast_critic_half(batch, rng, alpha)
-        } else {
-            self.reference_critic_half(batch, rng, alpha)
-        };
-
-        // Actor steps against the updated critic, all agents at once: the
-        // loss is a sum of per-agent terms, each reaching only its actor.
-        let baseline = Span::new(Phase::Baseline);
-        let ActorForward { logits, log_pi, .. } = half.actor;
-        let lp_plain = log_pi.clone().inner();
-        let probs = lp_plain.clone().exp();
-        let entropy = -to_vec((probs.clone() * lp_plain.clone()).sum_dim(2).mean())[0] as f64;
-        let adv = advantage(half.judged_q, probs, half.sampled.clone());
-        let advantage_std = crate::stats::mean_std(to_vec(adv.clone()).into_iter().map(f64::from)).1;
-        let weight = (lp_plain * half.sampled.clone()).sum_dim(2).mul_scalar(alpha) - adv;
-        drop(baseline);
-        let backward = Span::new(Phase::ActorBackward);
-        let chosen = (log_pi * half.sampled.autodiff()).sum_dim(2);
-        // Per agent: mean over the batch of each term, summed over agents.
-        let policy_term = (chosen * weight.autodiff()).sum().div_scalar(b as f64);
-        let logit_term = logits.square().sum().div_scalar((b * Action::COUNT) as f64).mul_scalar(self.hyper.logit_reg);
-        let actor_total = policy_term + logit_term;
-        let actor_loss = to_vec(actor_total.clone())[0] as f64;
-        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
-        drop(backward);
-        let optimiser = Span::new(Phase::ActorOptimiser);
-        grads::clip_per_agent(&mut g, &self.nets.actors, self.nets.actors.agents(), self.hyper.actor_clip);
-        let lr = self.hyper.lr_actor;
-        let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
-        self.nets.actors = self.nets.actor_optim.step(lr, actors, g);
-
-        // The temperature follows the policies' entropy toward its target.
-        if let (Some((t, optim)), Some(target)) = (&mut self.temperature, self.hyper.target_entropy) {
-            let g = GradientsParams::from_grads(t.loss(entropy, target).backward(), t);
-            *t = optim.step(self.hyper.lr_actor, t.clone(), g);
-        }
-
-        drop(optimiser);
-
-        // Targets follow.
-        time(Phase::TargetUpdate, || self.nets.soft_update_targets(self.hyper.tau));
-
-        UpdateStats {
-            critic_loss: half.critic_loss,
-            actor_loss: actor_loss / n as f64,
-            policy_entropy: entropy,
-            attention_entropy: Some(half.attention_entropy),
-            dissimilarity_nonzero: half.dissimilarity_nonzero,
-            critic_grad_norm: half.critic_grad_norm,
-            alpha: Some(alpha),
-            q_mean: Some(half.q_mean),
-            target_mean: Some(half.target_mean),
-            advantage_std: Some(advantage_std),
-            clip_fraction: None,
-        }
-    }
-}
-
-/// The actors' forward pass of an update, and the actions re-sampled from
-/// it for the baseline.
-pub(super) struct ActorForward {
-    /// The actors' logits (autodiff), `[agents, batch, 7]`.
-    logits: Tensor<3>,
-    /// Their log-softmax (autodiff).
-    log_pi: Tensor<3>,
-    /// One re-sampled action per agent and sample, agent-major.
-    pub sampled_indices: Vec<u8>,
-}
-
-/// [`ActorForward`] of `actors` on the observations `obs` (agent-major
-/// `[agents, batch, dim]`), sampling from `rng`. It does not need the
-/// critic, so it runs beside the critic's backward pass and step.
-fn actor_forward(
-    actors: &ActorBank,
-    obs: &[f32],
-    n: usize,
-    b: usize,
-    d: usize,
-    plain: &Device,
-    rng: &mut EnvRng,
-) -> ActorForward {
-    let _forward = Span::new(Phase::ActorForward);
-    let logits = actors.forward(agent_major(obs, n, b, d, plain).autodiff());
-    let log_pi = log_softmax(logits.clone(), 2);
-    let sampled_indices = sample_rows(&to_vec(log_pi.clone()), rng).0;
-    ActorForward { logits, log_pi, sampled_indices }
-}
-
-/// The critic's optimiser step on its gradients `g`: the shared parts'
-/// gradients scaled by 1/N, the total norm clipped at 10 N, Adam. Returns
-/// the norm before clipping.
-fn critic_optimiser_step(
-    critic: &mut AttentionCritic,
-    target: &AttentionCritic,
-    optim: &mut ModuleOptimizer,
-    hyper: &MaacHyper,
-    n: usize,
-    mut g: GradientsParams,
-) -> f64 {
-    let _optimiser = Span::new(Phase::CriticOptimiser);
-    let (k, q, v, sae_obs, sae_action) = critic.shared_parts();
-    let share = 1.0 / n as f64;
-    grads::scale(&mut g, k, share);
-    grads::scale(&mut g, q, share);
-    grads::scale(&mut g, v, share);
-    grads::scale(&mut g, sae_obs, share);
-    grads::scale(&mut g, sae_action, share);
-    let norm = grads::clip_total_norm(&mut g, critic, hyper.critic_clip_per_agent * n as f64);
-    let current = std::mem::replace(critic, target.clone());
-    *critic = optim.step(hyper.lr_critic, current, g);
-    norm
-}
-
-/// What the critic half of an update hands to the actors' half.
-pub(super) struct CriticHalf {
-    critic_loss: f64,
-    q_mean: f64,
-    target_mean: f64,
-    critic_grad_norm: f64,
-    /// The actors' forward pass, made beside the critic's step.
-    actor: ActorForward,
-    /// Its re-sampled actions, one-hot, `[agents, batch, 7]`.
-    sampled: Tensor<3>,
-    /// The updated critic's Q of every action beside those, `[agents,
-    /// batch, 7]` (off the graph).
-    judged_q: Tensor<3>,
-    /// The mean entropy of the baseline pass's attention rows.
-    attention_entropy: f64,
-    /// The share of non-zero dissimilarity weights in it (F-MAAC).
-    dissimilarity_nonzero: Option<f64>,
-}
-
-impl Maac {
-    /// The critic half of [`Maac::update`] on burn's autodiff: the
-    /// reference the fast path is tested against.
-    fn reference_critic_half(&mut self, batch: &Batch, rng: &mut EnvRng, alpha: f64) -> CriticHalf {
-        let (n, b, d) = (self.agents, batch.size, self.obs_dim);
         let plain = self.device.clone().inner();
         let obs = agent_major(&batch.obs, n, b, d, &plain);
         let next_obs = agent_major(&batch.next_obs, n, b, d, &plain);
@@ -504,29 +330,81 @@ impl Maac {
         let mse = (q_taken - y).square().sum().div_scalar(b as f64);
         let loss = mse + attention_regulariser(out.logits, b).mul_scalar(self.hyper.attention_reg);
         let critic_loss = to_vec(loss.clone())[0] as f64;
-        // Its backward pass and step beside the actors' forward pass.
-        let ActorCritic { actors, critic, target_critic, critic_optim, .. } = &mut self.nets;
-        let hyper = &self.hyper;
         let critic_step = || {
-            let g = time(Phase::CriticBackward, || GradientsParams::from_grads(loss.backward(), &*critic));
-            critic_optimiser_step(critic, target_critic, critic_optim, hyper, n, g)
+            let mut g = time(Phase::CriticBackward, || GradientsParams::from_grads(loss.backward(), &self.nets.critic));
+            let _optimiser = Span::new(Phase::CriticOptimiser);
+            let (k, q, v, sae_obs, sae_action) = self.nets.critic.shared_parts();
+            let share = 1.0 / n as f64;
+            grads::scale(&mut g, k, share);
+            grads::scale(&mut g, q, share);
+            grads::scale(&mut g, v, share);
+            grads::scale(&mut g, sae_obs, share);
+            grads::scale(&mut g, sae_action, share);
+            let norm = grads::clip_total_norm(&mut g, &self.nets.critic, self.hyper.critic_clip_per_agent * n as f64);
+            let critic = std::mem::replace(&mut self.nets.critic, self.nets.target_critic.clone());
+            self.nets.critic = self.nets.critic_optim.step(self.hyper.lr_critic, critic, g);
+            norm
         };
-        let (critic_grad_norm, actor) =
-            crate::par::join(critic_step, || actor_forward(actors, &batch.obs, n, b, d, &plain, rng));
 
-        let _baseline = Span::new(Phase::Baseline);
-        let sampled = one_hot(&actor.sampled_indices, n, &plain);
+        // Actor steps against the updated critic, all agents at once: the
+        // loss is a sum of per-agent terms, each reaching only its actor.
+        // The actors' forward pass and the re-sampled actions do not need
+        // the critic, so they run beside its backward pass and step.
+        let actor_forward = || {
+            let _forward = Span::new(Phase::ActorForward);
+            let logits = self.nets.actors.forward(obs.clone().autodiff());
+            let log_pi = log_softmax(logits.clone(), 2);
+            let sampled = one_hot(&sample_rows(&to_vec(log_pi.clone()), rng).0, n, &plain);
+            (logits, log_pi, sampled)
+        };
+        let (critic_grad_norm, (logits, log_pi, sampled)) = crate::par::join(critic_step, actor_forward);
+        let baseline = Span::new(Phase::Baseline);
         let judged = self.nets.critic.valid().forward(obs, sampled.clone());
-        CriticHalf {
+        let lp_plain = log_pi.clone().inner();
+        let probs = lp_plain.clone().exp();
+        let entropy = -to_vec((probs.clone() * lp_plain.clone()).sum_dim(2).mean())[0] as f64;
+        let adv = advantage(judged.q.clone(), probs, sampled.clone());
+        let advantage_std = crate::stats::mean_std(to_vec(adv.clone()).into_iter().map(f64::from)).1;
+        let weight = (lp_plain * sampled.clone()).sum_dim(2).mul_scalar(alpha) - adv;
+        drop(baseline);
+        let backward = Span::new(Phase::ActorBackward);
+        let chosen = (log_pi * sampled.autodiff()).sum_dim(2);
+        // Per agent: mean over the batch of each term, summed over agents.
+        let policy_term = (chosen * weight.autodiff()).sum().div_scalar(b as f64);
+        let logit_term = logits.square().sum().div_scalar((b * Action::COUNT) as f64).mul_scalar(self.hyper.logit_reg);
+        let actor_total = policy_term + logit_term;
+        let actor_loss = to_vec(actor_total.clone())[0] as f64;
+        let mut g = GradientsParams::from_grads(actor_total.backward(), &self.nets.actors);
+        drop(backward);
+        let optimiser = Span::new(Phase::ActorOptimiser);
+        grads::clip_per_agent(&mut g, &self.nets.actors, self.nets.actors.agents(), self.hyper.actor_clip);
+        let lr = self.hyper.lr_actor;
+        let actors = std::mem::replace(&mut self.nets.actors, self.nets.target_actors.clone());
+        self.nets.actors = self.nets.actor_optim.step(lr, actors, g);
+
+        // The temperature follows the policies' entropy toward its target.
+        if let (Some((t, optim)), Some(target)) = (&mut self.temperature, self.hyper.target_entropy) {
+            let g = GradientsParams::from_grads(t.loss(entropy, target).backward(), t);
+            *t = optim.step(self.hyper.lr_actor, t.clone(), g);
+        }
+
+        drop(optimiser);
+
+        // Targets follow.
+        time(Phase::TargetUpdate, || self.nets.soft_update_targets(self.hyper.tau));
+
+        UpdateStats {
             critic_loss,
-            q_mean,
-            target_mean,
-            critic_grad_norm,
-            actor,
-            sampled,
-            judged_q: judged.q,
-            attention_entropy: attention_entropy(&judged.weights),
+            actor_loss: actor_loss / n as f64,
+            policy_entropy: entropy,
+            attention_entropy: Some(attention_entropy(&judged.weights)),
             dissimilarity_nonzero: judged.dissimilarity.map(|w| nonzero_fraction(w) as f64),
+            critic_grad_norm,
+            alpha: Some(alpha),
+            q_mean: Some(q_mean),
+            target_mean: Some(target_mean),
+            advantage_std: Some(advantage_std),
+            clip_fraction: None,
         }
     }
 }
@@ -598,48 +476,6 @@ mod tests {
         let before = small.state().unwrap().modules;
         assert!(small.restore(&a.state().unwrap()).is_err());
         assert!(small.state().unwrap().modules == before);
-    }
-
-    /// The fast path's update is the reference's: the same statistics and,
-    /// after three updates on the same batches and draws, the same
-    /// parameters to float precision (their sums run in other orders).
-    #[test]
-    fn the_fast_path_updates_as_the_reference_does() {
-        for hyper in [MaacHyper::fmaac(), MaacHyper::maac()] {
-            let hyper = MaacHyper { shared: true, target_entropy: Some(1.0), tau: 0.05, ..hyper };
-            let (mut fast, buffer, _) = setup(MaacHyper { kernels: Kernels::Fast, ..hyper.clone() });
-            let (mut reference, _, _) = setup(MaacHyper { kernels: Kernels::Burn, ..hyper });
-            assert!(fast.fast.is_some() && reference.fast.is_none());
-            let mut rng = EnvRng::new(4);
-            let mut batch = Batch::default();
-            for _ in 0..3 {
-                buffer.sample(48, true, &mut rng, &mut batch);
-                let (mut ra, mut rb) = (rng.clone(), rng.clone());
-                let (a, b) = (fast.update(&batch, &mut ra), reference.update(&batch, &mut rb));
-                let near = |x: f64, y: f64| (x - y).abs() <= 1e-4 * y.abs().max(1.0);
-                for (name, x, y) in [
-                    ("critic loss", a.critic_loss, b.critic_loss),
-                    ("actor loss", a.actor_loss, b.actor_loss),
-                    ("grad norm", a.critic_grad_norm, b.critic_grad_norm),
-                    ("attention entropy", a.attention_entropy.unwrap(), b.attention_entropy.unwrap()),
-                    ("q mean", a.q_mean.unwrap(), b.q_mean.unwrap()),
-                    ("target mean", a.target_mean.unwrap(), b.target_mean.unwrap()),
-                ] {
-                    assert!(near(x, y), "{name}: fast {x}, reference {y}");
-                }
-                assert_eq!(a.dissimilarity_nonzero.is_some(), b.dissimilarity_nonzero.is_some());
-                rng = ra;
-            }
-            let (a, b) = (fast.state().unwrap(), reference.state().unwrap());
-            for ((name, x), (_, y)) in a.modules.iter().zip(&b.modules) {
-                for (p, q) in x.iter().zip(y) {
-                    let top = q.data.iter().fold(0f32, |m, v| m.max(v.abs())).max(1e-3);
-                    for (u, v) in p.data.iter().zip(&q.data) {
-                        assert!((u - v).abs() <= 1e-4 * top, "{name}: fast {u}, reference {v}");
-                    }
-                }
-            }
-        }
     }
 
     /// A one-step game: agent i is paid 1 for action `2 + i`, 0 otherwise,
