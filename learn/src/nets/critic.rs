@@ -6,17 +6,15 @@
 //! per agent: [SE_i, x_i (, DV_i)] -> 128 -> one Q per action of agent i,
 //! so its own action is not an input (the baseline needs every action).
 
-use burn::module::{Module, Param};
+use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
-use burn::optim::GradientsParams;
 use burn::tensor::activation::leaky_relu;
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Device, Tensor};
 use fmaac_core::Action;
 
 use super::agent_linear::AgentLinear;
 use super::attention::attend_to_others;
 use super::dissimilarity::dissimilarity_weights;
-use super::fast::critic::{Shape as FastShape, Weights};
 
 const SLOPE: f64 = 0.01;
 
@@ -134,82 +132,6 @@ impl AttentionCritic {
     /// The sizes this critic was built with.
     pub fn shape(&self) -> CriticShape {
         self.shape
-    }
-
-    /// The shape of the fast path's critic ([`super::fast::critic`]), which
-    /// covers shared critics of two or more agents; None otherwise.
-    pub fn fast_shape(&self) -> Option<FastShape> {
-        let s = self.shape;
-        (s.shared && s.agents >= 2).then_some(FastShape {
-            agents: s.agents,
-            obs_dim: s.obs_dim,
-            hidden: s.hidden,
-            heads: s.heads,
-            dissimilarity: s.dissimilarity,
-        })
-    }
-
-    /// Copies the parameters into the fast path's flat buffers (a shared
-    /// critic: [`Self::fast_shape`]).
-    pub fn fast_weights(&self, w: &mut Weights) {
-        let v = |p: &Option<Param<Tensor<3>>>| p.as_ref().map(|p| super::to_vec(p.val())).unwrap_or_default();
-        let lin = |l: &AgentLinear| super::to_vec(l.weight.val());
-        let opt = |l: &Option<AgentLinear>| l.as_ref().map(lin).unwrap_or_default();
-        let opt_bias = |l: &Option<AgentLinear>| l.as_ref().map(|l| v(&l.bias)).unwrap_or_default();
-        w.se_w = lin(&self.state_encoder);
-        w.se_b = v(&self.state_encoder.bias);
-        w.sa_w = lin(&self.sae_obs);
-        w.sa_b = v(&self.sae_obs.bias);
-        w.sa_a = lin(&self.sae_action);
-        w.k_w = super::to_vec(self.keys.weight.val());
-        w.q_w = super::to_vec(self.queries.weight.val());
-        w.v_w = super::to_vec(self.values.weight.val());
-        w.v_b = self.values.bias.as_ref().map(|b| super::to_vec(b.val())).unwrap_or_default();
-        w.dv_w = opt(&self.dv);
-        w.dv_b = opt_bias(&self.dv);
-        w.hse_w = lin(&self.hidden_se);
-        w.h_b = v(&self.hidden_se.bias);
-        w.hx_w = lin(&self.hidden_x);
-        w.hdv_w = opt(&self.hidden_dv);
-        w.out_w = lin(&self.q_out);
-        w.out_b = v(&self.q_out.bias);
-    }
-
-    /// The fast path's gradients `g` as burn's, keyed by this critic's
-    /// parameters, on `device` (the optimiser's, without autodiff).
-    pub fn fast_gradients(&self, g: &Weights, device: &Device) -> GradientsParams {
-        let mut out = GradientsParams::new();
-        let mut put3 = |p: &Param<Tensor<3>>, v: &[f32]| {
-            out.register(p.id, Tensor::<3>::from_data(TensorData::new(v.to_vec(), p.val().dims()), device));
-        };
-        let mut agent = |l: &AgentLinear, w: &[f32], b: &[f32]| {
-            put3(&l.weight, w);
-            if let Some(bias) = &l.bias {
-                put3(bias, b);
-            }
-        };
-        agent(&self.state_encoder, &g.se_w, &g.se_b);
-        agent(&self.sae_obs, &g.sa_w, &g.sa_b);
-        agent(&self.sae_action, &g.sa_a, &[]);
-        if let Some(dv) = &self.dv {
-            agent(dv, &g.dv_w, &g.dv_b);
-        }
-        agent(&self.hidden_se, &g.hse_w, &g.h_b);
-        agent(&self.hidden_x, &g.hx_w, &[]);
-        if let Some(hdv) = &self.hidden_dv {
-            agent(hdv, &g.hdv_w, &[]);
-        }
-        agent(&self.q_out, &g.out_w, &g.out_b);
-        let mut put2 = |p: &Param<Tensor<2>>, v: &[f32]| {
-            out.register(p.id, Tensor::<2>::from_data(TensorData::new(v.to_vec(), p.val().dims()), device));
-        };
-        put2(&self.keys.weight, &g.k_w);
-        put2(&self.queries.weight, &g.q_w);
-        put2(&self.values.weight, &g.v_w);
-        if let Some(b) = &self.values.bias {
-            out.register(b.id, Tensor::<1>::from_data(TensorData::new(g.v_b.clone(), [g.v_b.len()]), device));
-        }
-        out
     }
 
     /// Q values of every agent for every one of its actions.

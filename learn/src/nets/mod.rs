@@ -7,7 +7,6 @@ pub mod agent_linear;
 pub mod attention;
 pub mod critic;
 pub mod dissimilarity;
-pub mod fast;
 pub mod grads;
 pub mod gumbel;
 pub mod mlp_critic;
