@@ -30,7 +30,7 @@ pub struct EpisodeMetrics {
 
 /// One finished evaluation episode in a few numbers: what `trainer eval
 /// --json` lists per episode and the playground's evaluation returns.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeResult {
     /// Environment seed of the episode.
     pub seed: u64,

@@ -14,6 +14,7 @@ pub mod eval;
 pub mod experiment;
 pub use fmaac_learn::io;
 pub mod plot;
+pub mod report;
 pub mod roofline;
 pub mod summarize;
 pub mod train;

@@ -56,6 +56,12 @@ enum Command {
     /// over seeds), each run's policy evaluated (Table 7 style markdown
     /// table, Fig. 11 box plots), all written into --out.
     Compare(cli::compare::CompareArgs),
+    /// Report runs on the test episodes (seeds 5 000 000..): per learner
+    /// the IQM, mean and median of Score, cargo and collisions with 95%
+    /// stratified-bootstrap intervals, each pair's probability of
+    /// improvement, performance profiles and the Score-against-collisions
+    /// frontier, beside the planner and random play.
+    Report(cli::report::ReportArgs),
     /// Run one of the paper's experiments: train every learner on every
     /// seed (resuming what is there), then compare. Re-run to continue.
     Experiment(cli::compare::ExperimentArgs),
@@ -137,6 +143,7 @@ fn main() -> Result<()> {
         Command::PolicyInit { arch, seed, out, env } => cli::runs::policy_init(arch, seed, &out, &env),
         Command::Compare(a) => cli::compare::run_compare(&a),
         Command::Experiment(a) => cli::compare::run_experiment(&a),
+        Command::Report(a) => cli::report::run(&a),
         Command::Inspect { policy } => cli::runs::inspect(&policy),
         Command::Diagnose { run, episodes, states, rollouts, seed, checkpoint, json } => {
             cli::runs::diagnose(&run, episodes, states, rollouts, seed, checkpoint, json)

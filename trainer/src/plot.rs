@@ -1,5 +1,7 @@
 //! Figures, as PNG and SVG, with plotters: the paper's Fig. 11 box plots
-//! of evaluation metrics and its Fig. 9 / Fig. 10 reward curves.
+//! of evaluation metrics and its Fig. 9 / Fig. 10 reward curves, and
+//! `trainer report`'s performance profiles and Score-against-collisions
+//! frontier.
 //!
 //! Text is drawn with DejaVu Sans compiled in (the `dejavu` crate), so a
 //! figure looks the same on every machine and needs no system fonts. Both
@@ -317,6 +319,162 @@ fn draw_curves<DB: DrawingBackend>(
         .draw()
         .map_err(err)?;
     Ok(())
+}
+
+/// A learner's runs in the report's figures: its label and, per run, its
+/// (Score, collisions).
+#[derive(Clone, Debug)]
+pub struct RunPoints {
+    /// Legend label.
+    pub label: String,
+    /// One (Score, collisions) per run.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Performance profiles (rliable): per learner, the share of its runs with
+/// a Score above tau, against tau, with the reference policies' Scores as
+/// vertical lines. Writes `stem.png` and `stem.svg`.
+pub fn profiles(
+    stem: &Path,
+    title: &str,
+    learners: &[RunPoints],
+    references: &[(String, f64)],
+) -> Result<[PathBuf; 2]> {
+    both(stem, (1000, 650), &Profiles { title, learners, references })
+}
+
+struct Profiles<'a> {
+    title: &'a str,
+    learners: &'a [RunPoints],
+    references: &'a [(String, f64)],
+}
+
+impl Figure for Profiles<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let scores = self.learners.iter().flat_map(|l| l.points.iter().map(|p| p.0));
+        let all: Vec<f64> = scores.chain(self.references.iter().map(|r| r.1)).collect();
+        let (lo, hi) = all.iter().fold((0.0f64, 1.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let x1 = hi + (hi - lo) * 0.05;
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, (FONT, 22))
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(lo..x1, 0.0..1.05)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("Score (tau)")
+            .y_desc("fraction of runs with Score > tau")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(err)?;
+        for (k, l) in self.learners.iter().enumerate() {
+            let c = colour(k);
+            let mut s: Vec<f64> = l.points.iter().map(|p| p.0).collect();
+            s.sort_by(f64::total_cmp);
+            let n = s.len().max(1) as f64;
+            // A step down by 1/n at each run's Score.
+            let mut line = vec![(lo, 1.0)];
+            for (i, &x) in s.iter().enumerate() {
+                let before = 1.0 - i as f64 / n;
+                line.push((x, before));
+                line.push((x, before - 1.0 / n));
+            }
+            line.push((x1, 0.0));
+            chart
+                .draw_series(LineSeries::new(line, c.stroke_width(2)))
+                .map_err(err)?
+                .label(format!("{} ({} runs)", l.label, s.len()))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+        }
+        for (k, (name, x)) in self.references.iter().enumerate() {
+            let c = colour(self.learners.len() + k);
+            chart
+                .draw_series(DashedLineSeries::new(vec![(*x, 0.0), (*x, 1.05)], 6, 4, c.stroke_width(2)))
+                .map_err(err)?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 15))
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    }
+}
+
+/// Score against collisions: every run of every learner, and each
+/// reference policy as a labelled cross. Writes `stem.png` and `stem.svg`.
+pub fn frontier(
+    stem: &Path,
+    title: &str,
+    learners: &[RunPoints],
+    references: &[(String, (f64, f64))],
+) -> Result<[PathBuf; 2]> {
+    both(stem, (1000, 650), &Frontier { title, learners, references })
+}
+
+struct Frontier<'a> {
+    title: &'a str,
+    learners: &'a [RunPoints],
+    references: &'a [(String, (f64, f64))],
+}
+
+impl Figure for Frontier<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let points = self.learners.iter().flat_map(|l| l.points.iter().copied());
+        let all: Vec<(f64, f64)> = points.chain(self.references.iter().map(|r| r.1)).collect();
+        // Points are (Score, collisions); collisions go along x.
+        let (score_hi, coll_hi) = all.iter().fold((1.0f64, 1.0f64), |(a, b), &(s, c)| (a.max(s), b.max(c)));
+        let (score_lo, coll_lo) = all.iter().fold((0.0f64, 0.0f64), |(a, b), &(s, c)| (a.min(s), b.min(c)));
+        let (x0, x1, y0, y1) = (coll_lo, coll_hi, score_lo, score_hi);
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, (FONT, 22))
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1 * 1.08, y0..y1 * 1.08)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("collisions per episode (fewer is better)")
+            .y_desc("Score per episode")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(err)?;
+        for (k, l) in self.learners.iter().enumerate() {
+            let c = colour(k);
+            chart
+                .draw_series(l.points.iter().map(|&(score, coll)| Circle::new((coll, score), 5, c.filled())))
+                .map_err(err)?
+                .label(format!("{} ({} runs)", l.label, l.points.len()))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        }
+        for (k, (name, (score, coll))) in self.references.iter().enumerate() {
+            let c = colour(self.learners.len() + k);
+            chart
+                .draw_series(std::iter::once(Cross::new((*coll, *score), 8, c.stroke_width(3))))
+                .map_err(err)?
+                .label(name.clone())
+                .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 15))
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    }
 }
 
 #[cfg(test)]

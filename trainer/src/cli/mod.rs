@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod compare;
 pub mod eval;
+pub mod report;
 pub mod runs;
 pub mod train;
 
