@@ -152,9 +152,69 @@ pub fn run_episode(
     seed: u64,
     period: u32,
 ) -> Result<EpisodeResult> {
+    Ok(run_classified(cfg, policy, mode, seed, period)?.0)
+}
+
+/// [`run_episode`], with the episode's collisions by what was hit.
+pub fn run_classified(
+    cfg: &EnvConfig,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    seed: u64,
+    period: u32,
+) -> Result<(EpisodeResult, CollisionKinds)> {
     let mut env = Env::new(cfg.clone())?;
-    fmaac_core::policy::play_episode(&mut env, policy, mode, seed, period)?;
-    Ok(EpisodeResult::of(seed, env.metrics()))
+    let mut kinds = Classifier::default();
+    fmaac_core::policy::play_episode_watched(&mut env, policy, mode, seed, period, &mut |env| kinds.watch(env))?;
+    Ok((EpisodeResult::of(seed, env.metrics()), kinds.kinds))
+}
+
+/// An episode's collisions (the paper's count: every contact that begins,
+/// per UAV charged) by what was hit: a building, the other holder of the
+/// big cargo the UAV carries, or any other UAV.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct CollisionKinds {
+    /// With a building.
+    pub building: u32,
+    /// Between the two holders of one big cargo.
+    pub pair: u32,
+    /// With another UAV.
+    pub uav: u32,
+}
+
+impl CollisionKinds {
+    /// All of them: the episode's collisions.
+    pub fn total(&self) -> u32 {
+        self.building + self.pair + self.uav
+    }
+}
+
+/// Classifies each step's collisions by the cargo the UAVs held when the
+/// step began (contacts are resolved before pick-ups and deliveries).
+#[derive(Default)]
+struct Classifier {
+    /// The cargo each UAV held before the step being watched.
+    holds: Option<Vec<Option<fmaac_core::world::CargoId>>>,
+    kinds: CollisionKinds,
+}
+
+impl Classifier {
+    fn watch(&mut self, env: &Env) {
+        use fmaac_core::Event;
+        use fmaac_core::collision::Obstacle;
+        if let Some(holds) = &self.holds {
+            for e in env.events() {
+                if let Event::Collision { uav, with } = *e {
+                    match with {
+                        Obstacle::Building(_) => self.kinds.building += 1,
+                        Obstacle::Uav(j) if holds[uav].is_some() && holds[uav] == holds[j] => self.kinds.pair += 1,
+                        Obstacle::Uav(_) => self.kinds.uav += 1,
+                    }
+                }
+            }
+        }
+        self.holds = Some(env.world().uavs.iter().map(|u| u.holding.map(|h| h.cargo)).collect());
+    }
 }
 
 /// Summaries of every metric over the episodes.
@@ -193,8 +253,22 @@ pub struct EvalReport {
     pub means: EvalSummary,
     /// Full summaries.
     pub summary: MetricSummaries,
+    /// The mean per episode of each kind of collision (they add up to
+    /// `collisions_mean`).
+    pub collisions_by_kind: KindMeans,
     /// Every episode.
     pub per_episode: Vec<EpisodeResult>,
+}
+
+/// [`CollisionKinds`] averaged over episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct KindMeans {
+    /// With a building.
+    pub building: f64,
+    /// Between the two holders of one big cargo.
+    pub pair: f64,
+    /// With another UAV.
+    pub uav: f64,
 }
 
 /// Evaluates `spec` on `episodes` episodes (seeds `seed..seed + episodes`),
@@ -218,13 +292,17 @@ pub fn evaluate(
         .into_par_iter()
         .map(|i| {
             let mut policy = spec.build(cfg);
-            let r = run_episode(cfg, policy.as_mut(), mode, seed.wrapping_add(i), spec.decision_period());
+            let r = run_classified(cfg, policy.as_mut(), mode, seed.wrapping_add(i), spec.decision_period());
             bar.inc(1);
             r
         })
         .collect();
     bar.finish_and_clear();
-    let per_episode = results?;
+    let (per_episode, kinds): (Vec<EpisodeResult>, Vec<CollisionKinds>) = results?.into_iter().unzip();
+    let kind_mean =
+        |f: fn(&CollisionKinds) -> u32| kinds.iter().map(|k| f(k) as f64).sum::<f64>() / kinds.len().max(1) as f64;
+    let collisions_by_kind =
+        KindMeans { building: kind_mean(|k| k.building), pair: kind_mean(|k| k.pair), uav: kind_mean(|k| k.uav) };
     let col = |f: fn(&EpisodeResult) -> f64| Summary::of(&per_episode.iter().map(f).collect::<Vec<_>>());
     let summary = MetricSummaries {
         score: col(|e| e.score),
@@ -255,6 +333,7 @@ pub fn evaluate(
             score_per_1000m_mean: summary.score_per_1000m.mean,
         },
         summary,
+        collisions_by_kind,
         per_episode,
     })
 }
@@ -295,17 +374,18 @@ impl EvalReport {
 /// Score per 1000 m.
 pub fn side_by_side(reports: &[(String, EvalReport)]) -> String {
     let mut s = format!(
-        "{:<24}{:>16}{:>8}{:>8}{:>12}{:>12}{:>10}\n",
-        "policy", "Score", "small", "big", "collisions", "movement", "/1000 m"
+        "{:<24}{:>16}{:>8}{:>8}{:>12}{:>26}{:>12}{:>10}\n",
+        "policy", "Score", "small", "big", "collisions", "(building / pair / UAV)", "movement", "/1000 m"
     );
     for (label, r) in reports {
-        let m = &r.summary;
+        let (m, k) = (&r.summary, &r.collisions_by_kind);
         s += &format!(
-            "{label:<24}{:>16}{:>8.2}{:>8.2}{:>12.1}{:>12.0}{:>10.2}\n",
+            "{label:<24}{:>16}{:>8.2}{:>8.2}{:>12.1}{:>26}{:>12.0}{:>10.2}\n",
             format!("{:.2} +- {:.2}", m.score.mean, m.score.std),
             m.small.mean,
             m.big.mean,
             m.collisions.mean,
+            format!("{:.1} / {:.1} / {:.1}", k.building, k.pair, k.uav),
             m.movement.mean,
             m.score_per_1000m.mean
         );
@@ -316,6 +396,53 @@ pub fn side_by_side(reports: &[(String, EvalReport)]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two UAVs flown into each other: a collision of a carrying pair when
+    /// they hold one cargo, of two UAVs otherwise; a UAV flown into a
+    /// building, of a building.
+    #[test]
+    fn collisions_are_told_apart_by_what_the_uavs_held() {
+        use fmaac_core::math::Vec3;
+        use fmaac_core::world::{CargoKind, Carrier, Hold};
+        // Flies UAV 0 right and UAV 1 left for `steps` steps from `at`.
+        let fly = |env: &mut Env, at: [Vec3; 2], steps: usize, edit: &dyn Fn(&mut fmaac_core::world::World)| {
+            let w = env.world_mut_for_tests();
+            for (u, p) in w.uavs.iter_mut().zip(at) {
+                (u.position, u.velocity) = (p, Vec3::ZERO);
+            }
+            edit(w);
+            env.refresh_for_tests();
+            let mut c = Classifier::default();
+            c.watch(env);
+            for _ in 0..steps {
+                env.step(&[Action::Right, Action::Left]).unwrap();
+                c.watch(env);
+            }
+            (c.kinds, env.metrics().collisions)
+        };
+        let open = || {
+            let mut env = Env::new(EnvConfig { num_agents: 2, num_buildings: 0, ..EnvConfig::default() }).unwrap();
+            env.reset(3);
+            env
+        };
+        // Closing from 1.2 m apart, they touch on the third step.
+        let apart = [Vec3::new(0.0, 8.0, 0.0), Vec3::new(1.2, 8.0, 0.0)];
+        let pair = |w: &mut fmaac_core::world::World| {
+            let big = w.cargo.iter_mut().find(|c| c.kind == CargoKind::Big).expect("a big cube waits");
+            big.carrier = Carrier::Pair(0, 1);
+            let hold = Some(Hold { kind: CargoKind::Big, cargo: big.id });
+            (w.uavs[0].holding, w.uavs[1].holding) = (hold, hold);
+        };
+        assert_eq!(fly(&mut open(), apart, 3, &pair), (CollisionKinds { building: 0, pair: 2, uav: 0 }, 2));
+        assert_eq!(fly(&mut open(), apart, 3, &|_| {}), (CollisionKinds { building: 0, pair: 0, uav: 2 }, 2));
+        // UAV 0 flies right into a building's face from 0.3 m off it.
+        let mut env = Env::new(EnvConfig { num_agents: 2, num_buildings: 1, ..EnvConfig::default() }).unwrap();
+        env.reset(3);
+        let b = env.world().buildings[0].aabb.center();
+        let start = [Vec3::new(b.x - 0.5 - 0.42 - 0.3, 1.0, b.z), Vec3::new(b.x, 8.0, b.z)];
+        let (kinds, total) = fly(&mut env, start, 10, &|_| {});
+        assert_eq!((kinds, total), (CollisionKinds { building: 1, pair: 0, uav: 0 }, 1));
+    }
 
     #[test]
     fn evaluation_is_deterministic_and_counts_what_happened() {
@@ -331,6 +458,9 @@ mod tests {
         {
             assert!(json[key].is_number(), "{key}");
         }
+        // The kinds of collision add up to the paper's count.
+        let kinds = &a.collisions_by_kind;
+        assert!((kinds.building + kinds.pair + kinds.uav - a.means.collisions_mean).abs() < 1e-9, "{kinds:?}");
         assert!("".parse::<PolicySpec>().is_err());
         let label = |s: &str| s.parse::<PolicySpec>().unwrap().label();
         assert_eq!(label("runs/fmaac-s1/policy.safetensors"), "fmaac-s1");

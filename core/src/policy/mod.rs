@@ -191,6 +191,22 @@ pub fn play(
     steps: u32,
     period: u32,
 ) -> Result<(), PlayError> {
+    play_watched(env, policy, mode, rng, steps, period, &mut |_| {})
+}
+
+/// [`play`], showing `watch` the environment before every step and once
+/// after the last (so each call sees the events of the step before it and
+/// the state the next step starts from): how diagnostics read an episode
+/// without playing another one.
+pub fn play_watched(
+    env: &mut crate::Env,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    rng: &mut EnvRng,
+    steps: u32,
+    period: u32,
+    watch: &mut dyn FnMut(&crate::Env),
+) -> Result<(), PlayError> {
     let n = env.config().num_agents;
     let layout = *env.layout();
     let (mut actions, mut probs) = (alloc::vec![Action::Hover; n], alloc::vec![0.0; n * Action::COUNT]);
@@ -198,12 +214,14 @@ pub fn play(
         if env.is_done() {
             break;
         }
+        watch(env);
         // A fresh decision at the first step played, whatever the clock says.
         if t == 0 || decides_at(env.steps(), period) {
             policy.act(env.observations(), &layout, mode, rng, &mut probs, &mut actions)?;
         }
         env.step(&actions)?;
     }
+    watch(env);
     Ok(())
 }
 
@@ -220,10 +238,22 @@ pub fn play_episode(
     seed: u64,
     period: u32,
 ) -> Result<(), PlayError> {
+    play_episode_watched(env, policy, mode, seed, period, &mut |_| {})
+}
+
+/// [`play_episode`] with a watcher, as [`play_watched`] calls it.
+pub fn play_episode_watched(
+    env: &mut crate::Env,
+    policy: &mut dyn Policy,
+    mode: ActMode,
+    seed: u64,
+    period: u32,
+    watch: &mut dyn FnMut(&crate::Env),
+) -> Result<(), PlayError> {
     env.reset(seed);
     let mut rng = EnvRng::new(seed ^ 0x9E37_79B9_7F4A_7C15);
     let steps = env.config().episode_len;
-    play(env, policy, mode, &mut rng, steps, period)
+    play_watched(env, policy, mode, &mut rng, steps, period, watch)
 }
 
 /// The action that `mode` picks from one UAV's probabilities; `None` when
