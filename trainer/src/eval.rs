@@ -365,6 +365,11 @@ impl EvalReport {
             s +=
                 &format!("{name:<18}{:>10.2}{:>10.2}{:>10.2}{:>10.2}{:>10.2}\n", m.mean, m.std, m.min, m.median, m.max);
         }
+        let k = &self.collisions_by_kind;
+        s += &format!(
+            "collisions by kind (mean): building {:.2}, carrying pair {:.2}, other UAV {:.2}\n",
+            k.building, k.pair, k.uav
+        );
         s
     }
 }

@@ -81,6 +81,9 @@ pub fn run(a: &EvalArgs) -> Result<()> {
         for (_, r) in &reports {
             print!("{}", r.to_table());
         }
+        if reports.len() > 1 {
+            print!("\n{}", eval::side_by_side(&reports));
+        }
     }
     Ok(())
 }
