@@ -12,6 +12,7 @@ use std::sync::Once;
 
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::eval::EvalReport;
@@ -249,6 +250,25 @@ pub struct Band {
     pub hi: Vec<f64>,
 }
 
+/// The chart of a report figure or curve: f64 on both axes.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the series' legend at `position`, in `size`-point text.
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+    size: u32,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, size))
+        .draw()
+        .map_err(err)
+}
+
 /// Fig. 9 / Fig. 10: mean lines with shaded bands. Writes `stem.png` and
 /// `stem.svg`.
 pub fn curves(stem: &Path, title: &str, y_label: &str, bands: &[Band]) -> Result<[PathBuf; 2]> {
@@ -310,15 +330,33 @@ fn draw_curves<DB: DrawingBackend>(
             .label(b.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
     }
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 16)?;
+    Ok(())
+}
+
+/// A report figure's chart: its caption, f64 ranges and labelled axes.
+fn report_chart<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart<'a, DB>> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 22))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x, y)
+        .map_err(err)?;
     chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 16))
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 16))
         .draw()
         .map_err(err)?;
-    Ok(())
+    Ok(chart)
 }
 
 /// A learner's runs in the report's figures: its label and, per run, its
@@ -355,21 +393,8 @@ impl Figure for Profiles<'_> {
         let all: Vec<f64> = scores.chain(self.references.iter().map(|r| r.1)).collect();
         let (lo, hi) = all.iter().fold((0.0f64, 1.0f64), |(a, b), &x| (a.min(x), b.max(x)));
         let x1 = hi + (hi - lo) * 0.05;
-        let mut chart = ChartBuilder::on(root)
-            .caption(self.title, (FONT, 22))
-            .margin(16)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(lo..x1, 0.0..1.05)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("Score (tau)")
-            .y_desc("fraction of runs with Score > tau")
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
-            .draw()
-            .map_err(err)?;
+        let axes = ("Score (tau)", "fraction of runs with Score > tau");
+        let mut chart = report_chart(root, self.title, (lo..x1, 0.0..1.05), axes)?;
         for (k, l) in self.learners.iter().enumerate() {
             let c = colour(k);
             let mut s: Vec<f64> = l.points.iter().map(|p| p.0).collect();
@@ -397,14 +422,7 @@ impl Figure for Profiles<'_> {
                 .label(name.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 15))
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 15)?;
         Ok(())
     }
 }
@@ -434,21 +452,8 @@ impl Figure for Frontier<'_> {
         let (score_hi, coll_hi) = all.iter().fold((1.0f64, 1.0f64), |(a, b), &(s, c)| (a.max(s), b.max(c)));
         let (score_lo, coll_lo) = all.iter().fold((0.0f64, 0.0f64), |(a, b), &(s, c)| (a.min(s), b.min(c)));
         let (x0, x1, y0, y1) = (coll_lo, coll_hi, score_lo, score_hi);
-        let mut chart = ChartBuilder::on(root)
-            .caption(self.title, (FONT, 22))
-            .margin(16)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1 * 1.08, y0..y1 * 1.08)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("collisions per episode (fewer is better)")
-            .y_desc("Score per episode")
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
-            .draw()
-            .map_err(err)?;
+        let axes = ("collisions per episode (fewer is better)", "Score per episode");
+        let mut chart = report_chart(root, self.title, (x0..x1 * 1.08, y0..y1 * 1.08), axes)?;
         for (k, l) in self.learners.iter().enumerate() {
             let c = colour(k);
             chart
@@ -465,14 +470,7 @@ impl Figure for Frontier<'_> {
                 .label(name.clone())
                 .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(3)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 15))
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 15)?;
         Ok(())
     }
 }
