@@ -16,6 +16,10 @@ import { OUT, TRAINER, WWW, frameRate, framesUntil, launch, openLink, serve } fr
 
 let server, browser, url;
 const figures = {};
+// Episodes of the fast-forward: enough for its frame rate to be measured
+// over several seconds (5 episodes took 0.8-1.5 s, and one slow second in
+// a cold CI run drew 22 frames a second there where idle runs drew 31-37).
+const EPISODES = 15;
 
 before(async () => {
   ({ server, url } = await serve());
@@ -32,10 +36,10 @@ after(async () => {
 
 test('fast-forward plays episodes off the main thread with the Scores of trainer eval', async () => {
   const expected = JSON.parse(execFileSync(TRAINER, ['eval', '--policy', join(WWW, 'policies/maac.safetensors'),
-    '--episodes', '5', '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
+    '--episodes', String(EPISODES), '--steps', '3000', '--seed', '3', '--json'], { encoding: 'utf8' })).per_episode;
   const { page, errors } = await openLink(browser, url, '#seed=3&steps=3000&speed=1&policy=maac.safetensors');
   try {
-    await page.fill('#ff-episodes', '5');
+    await page.fill('#ff-episodes', String(EPISODES));
     // Two seconds for the resolution to settle (www/quality.js), then the
     // page's own rate as the baseline, with the worker already up.
     await page.waitForFunction(() => window.fmaac.timing().frames > 30);
@@ -53,7 +57,7 @@ test('fast-forward plays episodes off the main thread with the Scores of trainer
     assert.deepEqual(got[0].episodes.map((e) => [e.seed, e.score, e.big, e.collisions]),
       expected.map((e) => [e.seed, e.score, e.big, e.collisions]));
     assert.ok(expected.some((e) => e.score > 0), 'the policy delivers something');
-    assert.match(await page.textContent('#ff-summary'), /^done\. maac\.safetensors: 5 episodes, mean Score/);
+    assert.match(await page.textContent('#ff-summary'), new RegExp(`^done\\. maac\\.safetensors: ${EPISODES} episodes, mean Score`));
     // Unpaced, the worker took a core and the page drew 30-37 frames a
     // second on the 2-core CI machine; www/pacer.js rests the worker while
     // the page's frames are slow (about 45 there, the run twice as long).
