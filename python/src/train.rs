@@ -53,10 +53,7 @@ impl Watch for PyWatch<'_> {
 
 /// A learner by its `trainer train --algo` name.
 fn algo_of(name: &str) -> PyResult<Algo> {
-    Algo::ALL.iter().copied().find(|a| a.name() == name).ok_or_else(|| {
-        let names: Vec<&str> = Algo::ALL.iter().map(|a| a.name()).collect();
-        PyValueError::new_err(format!("algo {name:?} is not a learner ({})", names.join(", ")))
-    })
+    Algo::from_name(name).map_err(|e| PyValueError::new_err(format!("algo {e}")))
 }
 
 /// The resolved config of a run, as `trainer train --algo A --config C

@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 use burn::tensor::Device;
 use fmaac_core::{EnvConfig, ObsScaling};
+use fmaac_trainer::report::fnv1a;
 use fmaac_trainer::train::{Algo, Hyper, RunOptions, TrainConfig, train};
 
 /// A run small enough for a debug build that still makes updates: 2 UAVs,
@@ -220,12 +221,6 @@ fn cpu_kind() -> &'static str {
     std::env::consts::ARCH
 }
 
-/// FNV-1a, 64 bits: enough to tell two policy files apart.
-fn fnv(bytes: &[u8]) -> String {
-    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
-    format!("{h:016x}")
-}
-
 /// Serialises the rewrites of the fingerprint file by this process's tests.
 static FINGERPRINT_FILE: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
@@ -233,7 +228,7 @@ static FINGERPRINT_FILE: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// fingerprint, or (with `FMAAC_WRITE_FINGERPRINT`) stored as it.
 fn matches_its_fingerprint(algo: Algo) {
     let (log, policy) = run(&TrainConfig { episodes: 12, ..small(algo, 3) }, &format!("fingerprint-{}", algo.name()));
-    let got = serde_json::json!({ "log": log, "policy_fnv1a": fnv(&policy) });
+    let got = serde_json::json!({ "log": log, "policy_fnv1a": fnv1a(&policy) });
     let kind = cpu_kind();
     let _file = FINGERPRINT_FILE.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let mut stored: serde_json::Value = std::fs::read_to_string(FINGERPRINTS)

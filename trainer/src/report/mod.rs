@@ -162,8 +162,9 @@ pub struct Report {
     pub files: Vec<PathBuf>,
 }
 
-/// FNV-1a, 64 bits, of a file's bytes.
-fn fnv(bytes: &[u8]) -> String {
+/// FNV-1a, 64 bits, of a file's bytes, in hex: enough to tell two policy
+/// files apart.
+pub fn fnv1a(bytes: &[u8]) -> String {
     let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
     format!("{h:016x}")
 }
@@ -189,7 +190,7 @@ fn evaluation(
         Some(p) if p.exists() => Some(fs::read(p).with_context(|| format!("cannot read {}", p.display()))?),
         _ => None,
     };
-    let hash = bytes.as_deref().map(fnv).unwrap_or_default();
+    let hash = bytes.as_deref().map(fnv1a).unwrap_or_default();
     let kept: Option<KeptEval> = fs::read_to_string(&kept_path).ok().and_then(|t| serde_json::from_str(&t).ok());
     if let Some(k) = kept {
         let same_file = policy.is_none() || bytes.is_none() || k.policy_fnv1a == hash;
